@@ -1,0 +1,100 @@
+cmake_minimum_required(VERSION 3.20)
+project(occplan VERSION 0.1.0 LANGUAGES CXX C
+        DESCRIPTION "Occlusion-aware motion planning with non-redundant hidden-agent prediction")
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(OCCPLAN_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(OCCPLAN_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(OCCPLAN_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+option(BUILD_SHARED_LIBS "Build occplan's libraries as shared libraries" ON)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(GNUInstallDirs)
+include(OccplanDependencies)
+
+# Installed binaries find the installed libraries.
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+set(CMAKE_INSTALL_RPATH_USE_LINK_PATH ON)
+
+# Warnings for occplan's own targets only.
+add_library(occplan_warnings INTERFACE)
+target_compile_options(occplan_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local
+                       $<$<BOOL:${OCCPLAN_WARNINGS_AS_ERRORS}>:-Werror>)
+
+# occplan_add_module(NAME DEPENDS <targets> [PRIVATE_DEPENDS <targets>] [DIRS <src dirs>])
+# One library per module: src/<name>/*.cc with headers in include/occplan/<name>/.
+set(OCCPLAN_MODULES "")
+function(occplan_add_module name)
+  cmake_parse_arguments(ARG "" "" "DEPENDS;PRIVATE_DEPENDS;DIRS" ${ARGN})
+  if(NOT ARG_DIRS)
+    set(ARG_DIRS "src/${name}")
+  endif()
+  set(sources "")
+  foreach(dir ${ARG_DIRS})
+    file(GLOB dir_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cc")
+    list(APPEND sources ${dir_sources})
+  endforeach()
+  add_library(occplan_${name} ${sources})
+  add_library(occplan::${name} ALIAS occplan_${name})
+  set_target_properties(occplan_${name} PROPERTIES EXPORT_NAME ${name} OUTPUT_NAME occplan_${name}
+                        POSITION_INDEPENDENT_CODE ON)
+  target_include_directories(occplan_${name} PUBLIC
+      $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+      $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(occplan_${name} PUBLIC ${ARG_DEPENDS}
+                        PRIVATE ${ARG_PRIVATE_DEPENDS} $<BUILD_INTERFACE:occplan_warnings>)
+  set(OCCPLAN_MODULES ${OCCPLAN_MODULES} occplan_${name} PARENT_SCOPE)
+endfunction()
+
+# Modules, in the direction of the data flow (no module reaches back).
+occplan_add_module(scene)
+occplan_add_module(scenario DEPENDS occplan_scene PRIVATE_DEPENDS yaml-cpp)
+occplan_add_module(perception DEPENDS occplan_scene)
+occplan_add_module(render DEPENDS occplan_scene occplan_perception PRIVATE_DEPENDS PkgConfig::CAIRO)
+
+# The umbrella target users link: occplan::occplan.
+add_library(occplan INTERFACE)
+add_library(occplan::occplan ALIAS occplan)
+target_link_libraries(occplan INTERFACE ${OCCPLAN_MODULES})
+
+# The command-line tool.
+file(GLOB OCCPLAN_APP_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/apps/*.cc")
+add_executable(occplan_cli ${OCCPLAN_APP_SOURCES})
+set_target_properties(occplan_cli PROPERTIES OUTPUT_NAME occplan)
+target_link_libraries(occplan_cli PRIVATE occplan CLI11::CLI11 nlohmann_json::nlohmann_json
+                      fmt::fmt occplan_warnings)
+
+if(OCCPLAN_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(OCCPLAN_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+# Installation and the exported CMake package (find_package(occplan) → occplan::occplan).
+include(CMakePackageConfigHelpers)
+install(TARGETS ${OCCPLAN_MODULES} occplan EXPORT occplanTargets
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS occplan_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/occplan DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/occplan/scenarios)
+install(EXPORT occplanTargets NAMESPACE occplan:: FILE occplanTargets.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/occplan)
+configure_package_config_file(cmake/occplanConfig.cmake.in
+        "${CMAKE_CURRENT_BINARY_DIR}/occplanConfig.cmake"
+        INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/occplan)
+write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/occplanConfigVersion.cmake"
+        COMPATIBILITY SameMinorVersion)
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/occplanConfig.cmake"
+              "${CMAKE_CURRENT_BINARY_DIR}/occplanConfigVersion.cmake"
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/occplan)

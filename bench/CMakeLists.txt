@@ -1,0 +1,8 @@
+# One Google Benchmark program per bench/*_bench.cc.
+file(GLOB OCCPLAN_BENCH_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc")
+foreach(source ${OCCPLAN_BENCH_SOURCES})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE occplan benchmark::benchmark benchmark::benchmark_main
+                        occplan_warnings)
+endforeach()

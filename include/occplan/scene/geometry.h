@@ -1,0 +1,86 @@
+// Small 2-D geometry used throughout occplan. Metres and radians; no frame of its own (each
+// caller's frame is the one the values are in).
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <vector>
+
+namespace occplan {
+
+/// A 2-D point or vector [m].
+struct Vec2 {
+  double x = 0.0;
+  double y = 0.0;
+
+  Vec2 operator+(const Vec2& o) const { return {x + o.x, y + o.y}; }
+  Vec2 operator-(const Vec2& o) const { return {x - o.x, y - o.y}; }
+  Vec2 operator*(double s) const { return {x * s, y * s}; }
+  bool operator==(const Vec2& o) const { return x == o.x && y == o.y; }
+  bool operator!=(const Vec2& o) const { return !(*this == o); }
+  double Dot(const Vec2& o) const { return x * o.x + y * o.y; }
+  /// z component of the 3-D cross product.
+  double Cross(const Vec2& o) const { return x * o.y - y * o.x; }
+  double Norm() const { return std::hypot(x, y); }
+  double SquaredNorm() const { return x * x + y * y; }
+};
+
+inline double Distance(const Vec2& a, const Vec2& b) { return (a - b).Norm(); }
+
+/// Wraps an angle into (-pi, pi].
+double WrapAngle(double angle_rad);
+
+/// A rectangle with centre, heading (of its length axis, CCW from +x) and full extents.
+struct OrientedBox {
+  Vec2 center;           ///< [m]
+  double heading = 0.0;  ///< [rad]
+  double length = 0.0;   ///< Full extent along the heading [m].
+  double width = 0.0;    ///< Full extent across the heading [m].
+
+  /// Corners in counter-clockwise order: front-right, front-left, rear-left, rear-right.
+  std::array<Vec2, 4> Corners() const;
+  bool Contains(const Vec2& p) const;
+};
+
+/// True when two oriented boxes overlap (separating-axis test; touching counts as overlap).
+bool BoxesOverlap(const OrientedBox& a, const OrientedBox& b);
+
+/// Point in a simple polygon (even-odd rule); points on the boundary may go either way.
+bool PointInPolygon(const Vec2& p, const std::vector<Vec2>& polygon);
+
+/// Signed area of a polygon [m^2]; positive when counter-clockwise.
+double SignedArea(const std::vector<Vec2>& polygon);
+
+/// Distance from p to the segment ab [m].
+double PointSegmentDistance(const Vec2& p, const Vec2& a, const Vec2& b);
+
+/// Distance from p to a polyline [m] (infinite for an empty polyline).
+double PointPolylineDistance(const Vec2& p, const std::vector<Vec2>& polyline);
+
+/// Total length of a polyline [m].
+double PolylineLength(const std::vector<Vec2>& polyline);
+
+/// A polyline with cumulative arc length, for interpolation by distance travelled.
+class ArcLengthPath {
+ public:
+  ArcLengthPath() = default;
+  /// Consecutive duplicate points are dropped. Needs at least two distinct points to be usable.
+  explicit ArcLengthPath(std::vector<Vec2> points);
+
+  double length() const { return s_.empty() ? 0.0 : s_.back(); }
+  bool empty() const { return points_.size() < 2; }
+  const std::vector<Vec2>& points() const { return points_; }
+  /// Position at arc length s [m] (clamped to [0, length] and extrapolated linearly beyond).
+  Vec2 PointAt(double s) const;
+  /// Tangent heading at arc length s [rad].
+  double HeadingAt(double s) const;
+  /// Arc length of the point on the path nearest to p, and the signed lateral offset (left +).
+  void Project(const Vec2& p, double* s, double* lateral) const;
+
+ private:
+  std::size_t SegmentAt(double s) const;
+  std::vector<Vec2> points_;
+  std::vector<double> s_;
+};
+
+}  // namespace occplan

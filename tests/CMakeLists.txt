@@ -1,0 +1,36 @@
+# One GoogleTest executable per tests/<module>_test.cc, linked to the whole library.
+include(GoogleTest)
+
+add_library(occplan_test_utils STATIC test_utils.cc)
+target_link_libraries(occplan_test_utils PUBLIC occplan GTest::gtest)
+target_compile_definitions(occplan_test_utils PUBLIC
+    OCCPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    OCCPLAN_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+    OCCPLAN_CLI="$<TARGET_FILE:occplan_cli>")
+
+file(GLOB OCCPLAN_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc")
+foreach(source ${OCCPLAN_TEST_SOURCES})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE occplan_test_utils GTest::gtest_main GTest::gmock
+                        nlohmann_json::nlohmann_json occplan_warnings)
+  add_dependencies(${name} occplan_cli)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endforeach()
+
+# Extra links a test needs beyond occplan's public interface.
+if(TARGET dependencies_test)
+  target_link_libraries(dependencies_test PRIVATE occplan_ompl fcl PkgConfig::IPOPT NLopt::nlopt
+                        ${TORCH_LIBRARIES} protobuf::libprotobuf yaml-cpp pugixml::pugixml
+                        PkgConfig::CAIRO spdlog::spdlog)
+endif()
+if(TARGET scenario_io_test)
+  target_link_libraries(scenario_io_test PRIVATE yaml-cpp)
+endif()
+
+# A tiny project that find_package(occplan)s an installed copy and links occplan::occplan.
+add_test(NAME install_consumer
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+set_tests_properties(install_consumer PROPERTIES TIMEOUT 600 LABELS install)
