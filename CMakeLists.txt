@@ -56,7 +56,7 @@ endfunction()
 # Modules, in the direction of the data flow (no module reaches back).
 occplan_add_module(scene)
 occplan_add_module(scenario DEPENDS occplan_scene PRIVATE_DEPENDS yaml-cpp)
-occplan_add_module(perception DEPENDS occplan_scene)
+occplan_add_module(perception DEPENDS occplan_scene PRIVATE_DEPENDS yaml-cpp)
 occplan_add_module(render DEPENDS occplan_scene occplan_perception PRIVATE_DEPENDS PkgConfig::CAIRO)
 
 # The umbrella target users link: occplan::occplan.

@@ -1,1 +1,235 @@
-int main(){return 0;}
+// occplan: the command-line tool. Every command prints --help; every error is one line on
+// stderr and a non-zero exit.
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "occplan/perception/observation.h"
+#include "occplan/render/picture.h"
+#include "occplan/scenario/generator.h"
+#include "occplan/scenario/io.h"
+#include "occplan/scene/atomic_file.h"
+#include "scene_input.h"
+
+namespace occplan::cli {
+namespace {
+
+/// Options shared by the commands that observe a scene.
+struct ObserveFlags {
+  double occlusion_level = 1.0;
+  std::uint64_t seed = 0;
+  double sensor_range_m = 50.0;
+
+  void AddTo(CLI::App* app) {
+    app->add_option("--occlusion-level", occlusion_level,
+                    "Probability in [0, 1] that an agent other than the focal occluder occludes")
+        ->capture_default_str();
+    app->add_option("--seed", seed, "Seed of the draw of which agents occlude")
+        ->capture_default_str();
+    app->add_option("--range", sensor_range_m, "Sensor range in metres")->capture_default_str();
+  }
+  ObservationOptions ToOptions() const {
+    ObservationOptions options;
+    options.occlusion_level = occlusion_level;
+    options.sensor_range_m = sensor_range_m;
+    ValidateObservationOptions(options);
+    return options;
+  }
+};
+
+nlohmann::json SceneInfoJson(const Scene& scene, const Observation& obs, const ObserveFlags& flags) {
+  std::map<std::string, int> tracks_by_type, features_by_type;
+  for (const char* name : {"vehicle", "pedestrian", "cyclist", "other"}) tracks_by_type[name] = 0;
+  for (const Track& t : scene.tracks()) ++tracks_by_type[AgentTypeName(t.type)];
+  for (const MapFeature& f : scene.map_features()) ++features_by_type[MapFeatureTypeName(f.type)];
+  nlohmann::json j;
+  j["scenario_id"] = scene.scenario_id();
+  j["num_tracks"] = scene.tracks().size();
+  j["tracks_by_type"] = tracks_by_type;
+  j["map_features_by_type"] = features_by_type;
+  j["sdc_index"] = scene.sdc_index();
+  j["current_index"] = scene.current_index();
+  j["num_steps"] = scene.num_steps();
+  j["num_observed"] = obs.observed_agents.size();
+  j["num_hidden"] = obs.hidden_agents.size();
+  j["num_anchors"] = obs.anchors.size();
+  j["num_grid_anchors"] = obs.num_grid_anchors;
+  j["focal_occluder"] = obs.focal_occluder;
+  j["num_occluding_agents"] = obs.occluding_tracks.size();
+  j["occlusion_level"] = flags.occlusion_level;
+  j["seed"] = flags.seed;
+  j["sensor_range_m"] = flags.sensor_range_m;
+  nlohmann::json hidden = nlohmann::json::array();
+  for (const HiddenAgent& h : obs.hidden_agents) {
+    const Track& t = scene.track(h.track_index);
+    hidden.push_back({{"track_index", h.track_index},
+                      {"id", t.id},
+                      {"type", AgentTypeName(t.type)},
+                      {"label_anchor", h.label_anchor}});
+  }
+  j["hidden_agents"] = hidden;
+  return j;
+}
+
+void PrintInfoText(const nlohmann::json& j) {
+  std::printf("scenario      %s\n", j["scenario_id"].get<std::string>().c_str());
+  std::printf("tracks        %d (", j["num_tracks"].get<int>());
+  bool first = true;
+  for (const auto& [type, n] : j["tracks_by_type"].items()) {
+    std::printf("%s%s %d", first ? "" : ", ", type.c_str(), n.get<int>());
+    first = false;
+  }
+  std::printf(")\nmap features  ");
+  first = true;
+  for (const auto& [type, n] : j["map_features_by_type"].items()) {
+    std::printf("%s%s %d", first ? "" : ", ", type.c_str(), n.get<int>());
+    first = false;
+  }
+  std::printf("\nsteps         %d, current index %d, ego track %d\n", j["num_steps"].get<int>(),
+              j["current_index"].get<int>(), j["sdc_index"].get<int>());
+  std::printf("at level %.2f: %d observed, %d hidden, %d anchors (%d grid)\n",
+              j["occlusion_level"].get<double>(), j["num_observed"].get<int>(),
+              j["num_hidden"].get<int>(), j["num_anchors"].get<int>(),
+              j["num_grid_anchors"].get<int>());
+}
+
+void CheckOutputExtension(const std::string& path, std::initializer_list<const char*> allowed) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  std::string list;
+  for (const char* a : allowed) {
+    if (ext == a) return;
+    list += std::string(list.empty() ? "" : ", ") + a;
+  }
+  throw std::runtime_error(path + ": unsupported output extension '" + ext + "' (use " + list + ")");
+}
+
+void RenderScene(const Scene& scene, const Observation& obs, const std::string& path) {
+  RenderOptions options;
+  options.title = fmt::format("{}  —  {} observed, {} hidden", scene.scenario_id(),
+                              obs.observed_agents.size(), obs.hidden_agents.size());
+  MakeScenePicture(scene, &obs, options).Save(path);
+}
+
+int Main(int argc, char** argv) {
+  CLI::App app{"occplan: occlusion-aware motion planning with non-redundant hidden-agent prediction"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "occplan 0.1.0");
+
+  // occplan run: the main job on the built-in default.
+  CLI::App* run = app.add_subcommand(
+      "run", "The main job: generate a scene, ray-cast it from the ego, write its picture and info");
+  std::string run_layout = "random", run_out = "out";
+  std::uint64_t run_scene_seed = 1;
+  ObserveFlags run_flags;
+  run->add_option("--layout", run_layout, "straight, t-junction, intersection, parking-lot or random")
+      ->capture_default_str();
+  run->add_option("--scene-seed", run_scene_seed, "Seed of the generated scene")->capture_default_str();
+  run_flags.AddTo(run);
+  run->add_option("--out", run_out, "Output directory")->capture_default_str();
+
+  CLI::App* scene_cmd = app.add_subcommand("scene", "Generate, inspect and draw scenes");
+  scene_cmd->require_subcommand(1);
+
+  CLI::App* generate = scene_cmd->add_subcommand("generate", "Write a generated scene as a scenario file");
+  std::string gen_layout = "random", gen_out;
+  std::uint64_t gen_seed = 0;
+  generate->add_option("--layout", gen_layout, "straight, t-junction, intersection, parking-lot or random")
+      ->capture_default_str();
+  generate->add_option("--seed", gen_seed, "Generator seed (same seed, same scene)")->capture_default_str();
+  generate->add_option("--out", gen_out, "Output scenario file (.yaml)")->required();
+
+  CLI::App* info = scene_cmd->add_subcommand("info", "Summarise a scene and what the ego sees of it");
+  std::string info_input;
+  bool info_json = false;
+  ObserveFlags info_flags;
+  info->add_option("INPUT", info_input, "Scene: FILE.yaml or generated:LAYOUT:SEED")->required();
+  info_flags.AddTo(info);
+  info->add_flag("--json", info_json, "Print one JSON object");
+
+  CLI::App* render = scene_cmd->add_subcommand("render", "Draw a scene, its occlusion and anchors");
+  std::string render_input, render_out;
+  ObserveFlags render_flags;
+  render->add_option("INPUT", render_input, "Scene: FILE.yaml or generated:LAYOUT:SEED")->required();
+  render_flags.AddTo(render);
+  render->add_option("--out", render_out, "Output picture (.png or .svg)")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  if (*run) {
+    const ObservationOptions options = run_flags.ToOptions();
+    GeneratorOptions gen;
+    if (run_layout != "random") gen.layout = ParseLayoutKind(run_layout);
+    const ScenarioSpec spec = GenerateScenarioSpec(gen, run_scene_seed);
+    const Scene scene = CompileScenario(spec);
+    const Observation obs = Observe(scene, options, run_flags.seed);
+    std::filesystem::create_directories(run_out);
+    SaveScenarioSpecYaml(spec, run_out + "/scene.yaml");
+    RenderScene(scene, obs, run_out + "/scene.png");
+    const nlohmann::json j = SceneInfoJson(scene, obs, run_flags);
+    WriteFileAtomically(run_out + "/info.json", j.dump(2) + "\n");
+    PrintInfoText(j);
+    std::printf("wrote %s/scene.yaml, %s/scene.png, %s/info.json\n", run_out.c_str(),
+                run_out.c_str(), run_out.c_str());
+    return 0;
+  }
+  if (*generate) {
+    CheckOutputExtension(gen_out, {".yaml", ".yml"});
+    GeneratorOptions gen;
+    if (gen_layout != "random") gen.layout = ParseLayoutKind(gen_layout);
+    const ScenarioSpec spec = GenerateScenarioSpec(gen, gen_seed);
+    CompileScenario(spec);  // a spec that does not compile is never written
+    SaveScenarioSpecYaml(spec, gen_out);
+    std::printf("wrote %s (%s, %zu agents)\n", gen_out.c_str(), spec.name.c_str(), spec.agents.size() + 1);
+    return 0;
+  }
+  if (*info) {
+    const ObservationOptions options = info_flags.ToOptions();
+    const Scene scene = LoadSceneInput(info_input);
+    const Observation obs = Observe(scene, options, info_flags.seed);
+    const nlohmann::json j = SceneInfoJson(scene, obs, info_flags);
+    if (info_json)
+      std::printf("%s\n", j.dump(2).c_str());
+    else
+      PrintInfoText(j);
+    return 0;
+  }
+  if (*render) {
+    CheckOutputExtension(render_out, {".png", ".svg"});
+    const ObservationOptions options = render_flags.ToOptions();
+    const Scene scene = LoadSceneInput(render_input);
+    const Observation obs = Observe(scene, options, render_flags.seed);
+    RenderScene(scene, obs, render_out);
+    std::printf("wrote %s\n", render_out.c_str());
+    return 0;
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace occplan::cli
+
+int main(int argc, char** argv) {
+  try {
+    return occplan::cli::Main(argc, argv);
+  } catch (const std::exception& e) {
+    std::string message = e.what();
+    for (char& c : message)
+      if (c == '\n') c = ' ';
+    std::fprintf(stderr, "occplan: error: %s\n", message.c_str());
+    return 1;
+  } catch (...) {
+    std::fprintf(stderr, "occplan: error: unknown failure\n");
+    return 1;
+  }
+}

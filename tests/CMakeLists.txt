@@ -14,7 +14,6 @@ foreach(source ${OCCPLAN_TEST_SOURCES})
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE occplan_test_utils GTest::gtest_main GTest::gmock
                         nlohmann_json::nlohmann_json occplan_warnings)
-  add_dependencies(${name} occplan_cli)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endforeach()
 

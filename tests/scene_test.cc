@@ -1,19 +1,207 @@
 #include "occplan/scene/scene.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+#include "occplan/scene/atomic_file.h"
+#include "occplan/scene/geometry.h"
 #include "test_utils.h"
 
 namespace occplan {
 namespace {
+using ::testing::HasSubstr;
 using testing::MakeSceneData;
 using testing::MakeState;
 using testing::MakeStaticTrack;
+
+std::string ValidationError(const SceneData& data) {
+  try {
+    Scene::Validate(data);
+  } catch (const InvalidSceneError& e) {
+    return e.what();
+  }
+  return "";
+}
 
 TEST(SceneTest, MinimalSceneValidates) {
   const Scene scene(MakeSceneData({}));
   EXPECT_EQ(scene.num_steps(), 91);
   EXPECT_EQ(scene.current_index(), 10);
+  EXPECT_EQ(scene.ego().id, 0);
+  EXPECT_DOUBLE_EQ(scene.timestamps_s()[90], 9.0);
 }
+
+TEST(SceneTest, CopiesShareDataAndCompareEqual) {
+  const Scene a(MakeSceneData({MakeStaticTrack(5, AgentType::kPedestrian, MakeState(3, 4))}));
+  const Scene b = a;
+  EXPECT_EQ(&a.data(), &b.data());
+  EXPECT_TRUE(a == b);
+  SceneData changed = a.data();
+  changed.tracks[1].states[3].x += 1e-12;
+  EXPECT_FALSE(a == Scene(changed));
+}
+
+TEST(SceneTest, NaNStateNamesTrackStepAndField) {
+  SceneData d = MakeSceneData({MakeStaticTrack(7, AgentType::kCyclist, MakeState(1, 1))});
+  d.tracks[1].states[42].y = std::numeric_limits<double>::quiet_NaN();
+  const std::string error = ValidationError(d);
+  EXPECT_THAT(error, HasSubstr("track 1 (id 7) step 42"));
+  EXPECT_THAT(error, HasSubstr("y is nan"));
+  EXPECT_THROW(Scene{d}, InvalidSceneError);
+}
+
+TEST(SceneTest, InvalidStatesMayHoldAnything) {
+  SceneData d = MakeSceneData({MakeStaticTrack(7, AgentType::kCyclist, MakeState(1, 1))});
+  d.tracks[1].states[42] = AgentState{};
+  d.tracks[1].states[42].x = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(ValidationError(d), "");
+}
+
+TEST(SceneTest, RejectsNegativeAndZeroSizes) {
+  SceneData d = MakeSceneData({MakeStaticTrack(3, AgentType::kVehicle, MakeState(1, 1))});
+  d.tracks[1].states[0].length = -4.0;
+  EXPECT_THAT(ValidationError(d), HasSubstr("step 0: length is -4"));
+  d.tracks[1].states[0].length = 4.0;
+  d.tracks[1].states[5].width = 0.0;
+  EXPECT_THAT(ValidationError(d), HasSubstr("step 5: width is 0"));
+}
+
+TEST(SceneTest, RejectsNonMonotonicTime) {
+  SceneData d = MakeSceneData({});
+  d.timestamps_s[20] = d.timestamps_s[19];
+  EXPECT_THAT(ValidationError(d), HasSubstr("not strictly increasing at step 20"));
+}
+
+TEST(SceneTest, RejectsTrackOfWrongLength) {
+  SceneData d = MakeSceneData({MakeStaticTrack(3, AgentType::kVehicle, MakeState(1, 1), 80)});
+  EXPECT_THAT(ValidationError(d), HasSubstr("has 80 states, expected 91"));
+}
+
+TEST(SceneTest, RejectsDuplicateIdsUnknownTypesAndEmptyTracks) {
+  SceneData d = MakeSceneData({MakeStaticTrack(0, AgentType::kVehicle, MakeState(9, 9))});
+  EXPECT_THAT(ValidationError(d), HasSubstr("duplicate track id 0"));
+  d.tracks[1].id = 1;
+  d.tracks[1].type = static_cast<AgentType>(9);
+  EXPECT_THAT(ValidationError(d), HasSubstr("unknown agent type 9"));
+  d.tracks[1].type = AgentType::kOther;
+  for (AgentState& s : d.tracks[1].states) s.valid = false;
+  EXPECT_THAT(ValidationError(d), HasSubstr("has no valid state"));
+}
+
+TEST(SceneTest, RejectsBadIndicesAndInvalidEgo) {
+  SceneData d = MakeSceneData({});
+  d.current_index = 91;
+  EXPECT_THAT(ValidationError(d), HasSubstr("current_index 91 outside [0, 90]"));
+  d.current_index = 10;
+  d.sdc_index = 2;
+  EXPECT_THAT(ValidationError(d), HasSubstr("sdc_index 2"));
+  d.sdc_index = 0;
+  d.tracks[0].states[10].valid = false;
+  EXPECT_THAT(ValidationError(d), HasSubstr("ego (track 0) is not valid at the current step 10"));
+}
+
+TEST(SceneTest, RejectsBadMapFeatures) {
+  SceneData d = MakeSceneData({});
+  MapFeature building{1, MapFeatureType::kStaticObstacle, {{0, 0}, {1, 0}}, 0.0};
+  d.map_features.push_back(building);
+  EXPECT_THAT(ValidationError(d), HasSubstr("obstacle has 2 points, needs at least 3"));
+  d.map_features[0].points.push_back({1, std::numeric_limits<double>::infinity()});
+  EXPECT_THAT(ValidationError(d), HasSubstr("point 2: y is inf"));
+  d.map_features[0].points[2].y = 1;
+  MapFeature lane{1, MapFeatureType::kLaneCenter, {{0, 0}, {10, 0}}, -3.0};
+  d.map_features.push_back(lane);
+  EXPECT_THAT(ValidationError(d), HasSubstr("duplicate map feature id 1"));
+  d.map_features[1].id = 2;
+  EXPECT_THAT(ValidationError(d), HasSubstr("speed_limit_mps is -3"));
+}
+
+TEST(SceneTest, TypeNamesRoundTripAndUnknownNamesAreNamed) {
+  for (AgentType t : {AgentType::kVehicle, AgentType::kPedestrian, AgentType::kCyclist,
+                      AgentType::kOther})
+    EXPECT_EQ(ParseAgentType(AgentTypeName(t)), t);
+  for (int v = 1; v <= 10; ++v) {
+    const auto t = static_cast<MapFeatureType>(v);
+    EXPECT_EQ(ParseMapFeatureType(MapFeatureTypeName(t)), t);
+  }
+  try {
+    ParseAgentType("tram");
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("unknown agent type 'tram'"));
+  }
+}
+
+TEST(GeometryTest, WrapAngleIntoHalfOpenInterval) {
+  EXPECT_DOUBLE_EQ(WrapAngle(M_PI), M_PI);
+  EXPECT_DOUBLE_EQ(WrapAngle(-M_PI), M_PI);
+  EXPECT_NEAR(WrapAngle(3 * M_PI / 2), -M_PI / 2, 1e-12);
+  EXPECT_NEAR(WrapAngle(7.0), 7.0 - 2 * M_PI, 1e-12);
+}
+
+TEST(GeometryTest, BoxCornersContainmentAndOverlap) {
+  const OrientedBox box{{10, 0}, M_PI / 2, 4.0, 2.0};  // 4 m along +y, 2 m along x
+  const auto c = box.Corners();
+  EXPECT_NEAR(c[0].x, 11, 1e-12);  // front-right
+  EXPECT_NEAR(c[0].y, 2, 1e-12);
+  EXPECT_GT(SignedArea({c.begin(), c.end()}), 0.0);  // CCW
+  EXPECT_NEAR(SignedArea({c.begin(), c.end()}), 8.0, 1e-12);
+  EXPECT_TRUE(box.Contains({10.9, 1.9}));
+  EXPECT_FALSE(box.Contains({11.1, 0}));
+  EXPECT_TRUE(BoxesOverlap(box, OrientedBox{{12.9, 0}, 0, 4.0, 1.0}));
+  EXPECT_FALSE(BoxesOverlap(box, OrientedBox{{13.1, 0}, 0, 4.0, 1.0}));
+  // Rotated 45 degrees: the corner reaches sqrt(2) from the centre.
+  const OrientedBox diamond{{0, 0}, M_PI / 4, 2.0, 2.0};
+  EXPECT_TRUE(BoxesOverlap(diamond, OrientedBox{{2.3, 0}, 0, 2.0, 2.0}));
+  EXPECT_FALSE(BoxesOverlap(diamond, OrientedBox{{2.5, 0}, 0, 2.0, 2.0}));
+}
+
+TEST(GeometryTest, PolygonAndDistances) {
+  const std::vector<Vec2> square{{0, 0}, {2, 0}, {2, 2}, {0, 2}};
+  EXPECT_TRUE(PointInPolygon({1, 1}, square));
+  EXPECT_FALSE(PointInPolygon({3, 1}, square));
+  EXPECT_DOUBLE_EQ(PointSegmentDistance({1, 5}, {0, 0}, {2, 0}), 5.0);
+  EXPECT_DOUBLE_EQ(PointSegmentDistance({5, 4}, {0, 0}, {2, 0}), 5.0);
+  EXPECT_DOUBLE_EQ(PolylineLength({{0, 0}, {3, 4}, {3, 10}}), 11.0);
+  EXPECT_DOUBLE_EQ(PointPolylineDistance({4, 7}, {{0, 0}, {3, 4}, {3, 10}}), 1.0);
+}
+
+TEST(GeometryTest, ArcLengthPathInterpolatesAndProjects) {
+  const ArcLengthPath path({{0, 0}, {10, 0}, {10, 0}, {10, 10}});
+  EXPECT_EQ(path.points().size(), 3u);  // duplicate dropped
+  EXPECT_DOUBLE_EQ(path.length(), 20.0);
+  EXPECT_NEAR(path.PointAt(15).x, 10.0, 1e-12);
+  EXPECT_NEAR(path.PointAt(15).y, 5.0, 1e-12);
+  EXPECT_NEAR(path.HeadingAt(15), M_PI / 2, 1e-12);
+  EXPECT_NEAR(path.PointAt(-2).x, -2.0, 1e-12);  // extrapolated before the start
+  double s = 0, lateral = 0;
+  path.Project({4, 1}, &s, &lateral);
+  EXPECT_NEAR(s, 4.0, 1e-12);
+  EXPECT_NEAR(lateral, 1.0, 1e-12);  // left of +x is positive
+  path.Project({11, 6}, &s, &lateral);
+  EXPECT_NEAR(s, 16.0, 1e-12);
+  EXPECT_NEAR(lateral, -1.0, 1e-12);  // right of +y
+}
+
+TEST(AtomicFileTest, WritesReplacesAndFailsCleanly) {
+  namespace fs = std::filesystem;
+  const std::string dir = testing::TempDir();
+  const std::string path = dir + "/a.txt";
+  WriteFileAtomically(path, "first");
+  WriteFileAtomically(path, "second");
+  EXPECT_EQ(ReadWholeFile(path), "second");
+  EXPECT_THROW(WriteFileAtomically(dir + "/missing/b.txt", "x"), std::runtime_error);
+  EXPECT_THROW(ReadWholeFile(dir + "/missing.txt"), std::runtime_error);
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    (void)entry;
+    ++files;
+  }
+  EXPECT_EQ(files, 1);  // no temporary left behind
+}
+
 }  // namespace
 }  // namespace occplan
