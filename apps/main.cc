@@ -14,6 +14,7 @@
 #include "occplan/render/picture.h"
 #include "occplan/scenario/generator.h"
 #include "occplan/scenario/io.h"
+#include "occplan/scenario/layout.h"
 #include "occplan/scene/atomic_file.h"
 #include "scene_input.h"
 

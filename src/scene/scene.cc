@@ -16,9 +16,8 @@ constexpr TypeName kAgentTypeNames[] = {
     {1, "vehicle"}, {2, "pedestrian"}, {3, "cyclist"}, {4, "other"}};
 
 constexpr TypeName kMapFeatureTypeNames[] = {
-    {1, "lane"},        {2, "road_edge"},  {3, "road_line"},   {4, "crosswalk"},
-    {5, "obstacle"},    {6, "stop_sign"},  {7, "speed_bump"},  {8, "driveway"},
-    {9, "sidewalk"},    {10, "parking_space"}};
+    {1, "lane"},      {2, "road_edge"},  {3, "road_line"}, {4, "crosswalk"}, {5, "obstacle"},
+    {6, "stop_sign"}, {7, "speed_bump"}, {8, "driveway"},  {9, "sidewalk"},  {10, "parking_space"}};
 
 template <std::size_t N>
 const char* NameOf(const TypeName (&table)[N], int value) {
@@ -37,7 +36,9 @@ int ValueOf(const TypeName (&table)[N], const std::string& name, const char* wha
                               ")");
 }
 
-[[noreturn]] void Fail(const std::string& message) { throw InvalidSceneError(message); }
+[[noreturn]] void Fail(const std::string& message) {
+  throw InvalidSceneError(message);
+}
 
 std::string Num(double v) {
   std::ostringstream ss;
@@ -52,7 +53,9 @@ void CheckFinite(double v, const std::string& where, const char* field) {
 
 }  // namespace
 
-const char* AgentTypeName(AgentType type) { return NameOf(kAgentTypeNames, static_cast<int>(type)); }
+const char* AgentTypeName(AgentType type) {
+  return NameOf(kAgentTypeNames, static_cast<int>(type));
+}
 AgentType ParseAgentType(const std::string& name) {
   return static_cast<AgentType>(ValueOf(kAgentTypeNames, name, "agent type"));
 }
@@ -108,7 +111,8 @@ void Scene::Validate(const SceneData& d) {
   const int num_steps = static_cast<int>(d.timestamps_s.size());
   if (num_steps == 0) Fail(scene + ": no timestamps");
   for (int i = 0; i < num_steps; ++i) {
-    CheckFinite(d.timestamps_s[i], scene + " step " + std::to_string(i), "timestamp");
+    if (!std::isfinite(d.timestamps_s[i]))
+      CheckFinite(d.timestamps_s[i], scene + " step " + std::to_string(i), "timestamp");
     if (i > 0 && !(d.timestamps_s[i] > d.timestamps_s[i - 1]))
       Fail(scene + ": time is not strictly increasing at step " + std::to_string(i) + " (" +
            Num(d.timestamps_s[i - 1]) + " s then " + Num(d.timestamps_s[i]) + " s)");
@@ -124,20 +128,27 @@ void Scene::Validate(const SceneData& d) {
   std::unordered_set<std::int64_t> ids;
   for (std::size_t t = 0; t < d.tracks.size(); ++t) {
     const Track& track = d.tracks[t];
-    const std::string where = scene + " track " + std::to_string(t) + " (id " +
-                              std::to_string(track.id) + ")";
-    if (!ids.insert(track.id).second) Fail(where + ": duplicate track id " + std::to_string(track.id));
+    const auto where_of = [&] {
+      return scene + " track " + std::to_string(t) + " (id " + std::to_string(track.id) + ")";
+    };
+    if (!ids.insert(track.id).second)
+      Fail(where_of() + ": duplicate track id " + std::to_string(track.id));
     const int type = static_cast<int>(track.type);
-    if (type < 1 || type > 4) Fail(where + ": unknown agent type " + std::to_string(type));
+    if (type < 1 || type > 4) Fail(where_of() + ": unknown agent type " + std::to_string(type));
     if (static_cast<int>(track.states.size()) != num_steps)
-      Fail(where + ": has " + std::to_string(track.states.size()) + " states, expected " +
+      Fail(where_of() + ": has " + std::to_string(track.states.size()) + " states, expected " +
            std::to_string(num_steps) + " (one per timestamp)");
     bool any_valid = false;
     for (int s = 0; s < num_steps; ++s) {
       const AgentState& st = track.states[s];
       if (!st.valid) continue;
       any_valid = true;
-      const std::string at = where + " step " + std::to_string(s);
+      // Fast path: the message is only built when something is wrong.
+      if (std::isfinite(st.x) && std::isfinite(st.y) && std::isfinite(st.heading) &&
+          std::isfinite(st.vx) && std::isfinite(st.vy) && std::isfinite(st.length) &&
+          std::isfinite(st.width) && st.length > 0.0 && st.width > 0.0)
+        continue;
+      const std::string at = where_of() + " step " + std::to_string(s);
       CheckFinite(st.x, at, "x");
       CheckFinite(st.y, at, "y");
       CheckFinite(st.heading, at, "heading");
@@ -148,7 +159,7 @@ void Scene::Validate(const SceneData& d) {
       if (!(st.length > 0.0)) Fail(at + ": length is " + Num(st.length) + " (must be > 0 m)");
       if (!(st.width > 0.0)) Fail(at + ": width is " + Num(st.width) + " (must be > 0 m)");
     }
-    if (!any_valid) Fail(where + ": has no valid state");
+    if (!any_valid) Fail(where_of() + ": has no valid state");
   }
   if (!d.tracks[d.sdc_index].states[d.current_index].valid)
     Fail(scene + ": the ego (track " + std::to_string(d.sdc_index) +
@@ -157,23 +168,29 @@ void Scene::Validate(const SceneData& d) {
   std::unordered_set<std::int64_t> feature_ids;
   for (std::size_t f = 0; f < d.map_features.size(); ++f) {
     const MapFeature& m = d.map_features[f];
-    const std::string where = scene + " map feature " + std::to_string(f) + " (id " +
-                              std::to_string(m.id) + ")";
+    const auto where_of = [&] {
+      return scene + " map feature " + std::to_string(f) + " (id " + std::to_string(m.id) + ")";
+    };
     if (!feature_ids.insert(m.id).second)
-      Fail(where + ": duplicate map feature id " + std::to_string(m.id));
+      Fail(where_of() + ": duplicate map feature id " + std::to_string(m.id));
     const int type = static_cast<int>(m.type);
-    if (type < 1 || type > 10) Fail(where + ": unknown map feature type " + std::to_string(type));
-    const std::size_t need = m.type == MapFeatureType::kStopSign ? 1 : IsPolygonType(m.type) ? 3 : 2;
+    if (type < 1 || type > 10)
+      Fail(where_of() + ": unknown map feature type " + std::to_string(type));
+    const std::size_t need = m.type == MapFeatureType::kStopSign ? 1
+                             : IsPolygonType(m.type)             ? 3
+                                                                 : 2;
     if (m.points.size() < need)
-      Fail(where + ": " + MapFeatureTypeName(m.type) + " has " + std::to_string(m.points.size()) +
-           " points, needs at least " + std::to_string(need));
+      Fail(where_of() + ": " + MapFeatureTypeName(m.type) + " has " +
+           std::to_string(m.points.size()) + " points, needs at least " + std::to_string(need));
     for (std::size_t p = 0; p < m.points.size(); ++p) {
-      CheckFinite(m.points[p].x, where + " point " + std::to_string(p), "x");
-      CheckFinite(m.points[p].y, where + " point " + std::to_string(p), "y");
+      if (std::isfinite(m.points[p].x) && std::isfinite(m.points[p].y)) continue;
+      CheckFinite(m.points[p].x, where_of() + " point " + std::to_string(p), "x");
+      CheckFinite(m.points[p].y, where_of() + " point " + std::to_string(p), "y");
     }
-    CheckFinite(m.speed_limit_mps, where, "speed_limit_mps");
+    if (!std::isfinite(m.speed_limit_mps))
+      CheckFinite(m.speed_limit_mps, where_of(), "speed_limit_mps");
     if (m.speed_limit_mps < 0.0)
-      Fail(where + ": speed_limit_mps is " + Num(m.speed_limit_mps) + " (must be >= 0)");
+      Fail(where_of() + ": speed_limit_mps is " + Num(m.speed_limit_mps) + " (must be >= 0)");
   }
   if (d.goal) {
     CheckFinite(d.goal->position.x, scene + " goal", "x");

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "occplan/scene/geometry.h"
@@ -73,9 +74,35 @@ struct Observation {
   std::vector<int> observed_agents;         ///< Track indices visible at the current step (ego excluded).
   double sensor_range_m = 50.0;             ///< Copied from the options, for consumers.
 
-  /// Whether point p is inside the occluded region at the current step (in range, in a shadow).
+  // Occluder geometry at the current step, kept so that IsOccludedNow answers exactly (segment
+  // tests against these shapes, not against the shadow polygons). Filled by Observe.
+  Vec2 current_sensor_position;                    ///< Sensor at the current step [m], scene frame.
+  /// Boxes of the agents occluding now [m], scene frame.
+  std::vector<OrientedBox> current_occluder_boxes;
+  std::vector<int> current_occluder_box_tracks;  ///< Track index of each current_occluder_boxes box.
+  /// Static obstacle polygons occluding now [m], scene frame (closed: last vertex joins the first).
+  std::vector<std::vector<Vec2>> current_occluder_polygons;
+
+  /// Whether point p is inside the occluded region at the current step: within sensor range of
+  /// the current sensor position and the segment sensor→p touches an occluder's box or polygon
+  /// (points inside an occluder count as occluded). See docs/occlusion.md.
   bool IsOccludedNow(const Vec2& p) const;
 };
+
+/// Checks every option; throws std::invalid_argument naming the field and its value: level in
+/// [0, 1], range > 0, focal radius >= 0, history_steps >= 1, spacing > 0 (and not so small that
+/// the anchor grid explodes), max_grid_anchors >= 1, every value finite.
+void ValidateObservationOptions(const ObservationOptions& options);
+
+/// Parses options from a YAML mapping whose keys are the field names (missing keys keep their
+/// defaults, an empty document gives the defaults). Throws std::invalid_argument naming
+/// `source_name`, the line, the field and the value for an unknown or repeated key, a value of
+/// the wrong type, or a value out of range.
+ObservationOptions ParseObservationOptionsYaml(const std::string& yaml_text,
+                                               const std::string& source_name);
+
+/// Writes every option as a YAML mapping that ParseObservationOptionsYaml reads back exactly.
+std::string ObservationOptionsToYaml(const ObservationOptions& options);
 
 /// Ray-casts the scene from the ego and builds anchors and labels. `seed` fixes the draw of
 /// which agents occlude and of the focal occluder; the same inputs give the same Observation.

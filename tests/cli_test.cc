@@ -1,0 +1,127 @@
+// The occplan command line: each command works end to end, and every bad input gives one line
+// on stderr, a non-zero exit, no signal and no output file.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "test_utils.h"
+
+namespace occplan {
+namespace {
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using testing::RunCli;
+
+void ExpectOneLineError(const testing::CliResult& r, const std::string& fragment) {
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_LT(r.exit_code, 128) << "killed by a signal";
+  EXPECT_THAT(r.err, HasSubstr(fragment));
+  // One line: a single trailing newline.
+  ASSERT_FALSE(r.err.empty());
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;
+}
+
+TEST(CliTest, HelpOnEveryCommand) {
+  for (const auto& args : std::vector<std::vector<std::string>>{
+           {"--help"}, {"run", "--help"}, {"scene", "--help"}, {"scene", "generate", "--help"},
+           {"scene", "info", "--help"}, {"scene", "render", "--help"}}) {
+    const auto r = RunCli(args);
+    EXPECT_EQ(r.exit_code, 0) << args.back();
+    EXPECT_THAT(r.out, HasSubstr("Usage")) << args.front();
+  }
+}
+
+TEST(CliTest, GenerateInfoRenderRoundTrip) {
+  const std::string dir = testing::TempDir();
+  const std::string yaml = dir + "/scene.yaml";
+  auto r = RunCli({"scene", "generate", "--layout", "t-junction", "--seed", "11", "--out", yaml});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_TRUE(fs::exists(yaml));
+
+  r = RunCli({"scene", "info", yaml, "--occlusion-level", "0.5", "--seed", "3", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* key : {"scenario_id", "num_tracks", "tracks_by_type", "map_features_by_type",
+                          "sdc_index", "current_index", "num_steps", "num_observed", "num_hidden",
+                          "num_anchors"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["num_steps"], 91);
+  EXPECT_EQ(j["current_index"], 10);
+  EXPECT_EQ(j["scenario_id"], "gen-t-junction-11");
+  int by_type = 0;
+  for (const auto& [type, n] : j["tracks_by_type"].items()) by_type += n.get<int>();
+  EXPECT_EQ(by_type, j["num_tracks"].get<int>());
+  EXPECT_LE(j["num_observed"].get<int>() + j["num_hidden"].get<int>(),
+            j["num_tracks"].get<int>() - 1);
+  EXPECT_GE(j["num_anchors"].get<int>(), j["num_observed"].get<int>());
+
+  // The file and the generator give the same scene, hence the same info.
+  const auto direct =
+      RunCli({"scene", "info", "generated:t-junction:11", "--occlusion-level", "0.5", "--seed",
+              "3", "--json"});
+  ASSERT_EQ(direct.exit_code, 0) << direct.err;
+  EXPECT_EQ(nlohmann::json::parse(direct.out), j);
+
+  for (const char* ext : {".png", ".svg"}) {
+    const std::string picture = dir + "/scene" + ext;
+    r = RunCli({"scene", "render", yaml, "--out", picture});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_GT(fs::file_size(picture), 1000u);
+  }
+  EXPECT_EQ(testing::ReadFile(dir + "/scene.png").substr(1, 3), "PNG");
+}
+
+TEST(CliTest, SeedFixesTheOcclusionDraw) {
+  const auto a = RunCli({"scene", "info", "generated:straight:5", "--occlusion-level", "0.5",
+                         "--seed", "9", "--json"});
+  const auto b = RunCli({"scene", "info", "generated:straight:5", "--occlusion-level", "0.5",
+                         "--seed", "9", "--json"});
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  EXPECT_EQ(a.out, b.out);
+}
+
+TEST(CliTest, RunWritesPictureSceneAndInfo) {
+  const std::string dir = testing::TempDir() + "/out";
+  const auto r = RunCli({"run", "--layout", "straight", "--scene-seed", "4", "--out", dir});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"scene.yaml", "scene.png", "info.json"})
+    EXPECT_TRUE(fs::exists(dir + "/" + f)) << f;
+  EXPECT_NO_THROW(nlohmann::json::parse(testing::ReadFile(dir + "/info.json")));
+}
+
+TEST(CliTest, BadInputsGiveOneLineErrors) {
+  const std::string dir = testing::TempDir();
+  ExpectOneLineError(RunCli({"scene", "info", dir + "/missing.yaml"}), "missing.yaml: no such file");
+  ExpectOneLineError(RunCli({"scene", "info", dir}), "unknown input format");
+  ExpectOneLineError(RunCli({"scene", "info", dir + "/x.csv"}), "unknown input format '.csv'");
+  ExpectOneLineError(RunCli({"scene", "info", "generated:roundabout:1"}), "roundabout");
+  ExpectOneLineError(RunCli({"scene", "info", "generated:straight:-1"}), "seed '-1'");
+  ExpectOneLineError(RunCli({"scene", "info", "generated:straight:1", "--occlusion-level", "1.5"}),
+                     "occlusion_level");
+  ExpectOneLineError(RunCli({"scene", "info", "generated:straight:1", "--range", "-5"}),
+                     "sensor_range_m");
+  ExpectOneLineError(RunCli({"scene", "render", "generated:straight:1", "--out", dir + "/a.jpg"}),
+                     "unsupported output extension '.jpg'");
+  EXPECT_FALSE(fs::exists(dir + "/a.jpg"));
+  ExpectOneLineError(RunCli({"scene", "generate", "--layout", "maze", "--out", dir + "/g.yaml"}),
+                     "maze");
+  EXPECT_FALSE(fs::exists(dir + "/g.yaml"));
+  ExpectOneLineError(RunCli({"scene", "render", "generated:straight:1", "--out",
+                             dir + "/no/such/dir/a.png"}),
+                     "a.png");
+  testing::WriteFile(dir + "/garbage.yaml", std::string("\x01\x02\xff\xfe: [", 7));
+  ExpectOneLineError(RunCli({"scene", "info", dir + "/garbage.yaml"}), "garbage.yaml");
+  testing::WriteFile(dir + "/empty.yaml", "");
+  ExpectOneLineError(RunCli({"scene", "info", dir + "/empty.yaml"}), "empty.yaml");
+  // Usage errors come from the argument parser and exit non-zero too.
+  const auto r = RunCli({"scene", "info"});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_LT(r.exit_code, 128);
+  const auto unknown = RunCli({"fly"});
+  EXPECT_NE(unknown.exit_code, 0);
+}
+
+}  // namespace
+}  // namespace occplan
