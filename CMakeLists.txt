@@ -58,6 +58,17 @@ occplan_add_module(scene)
 occplan_add_module(scenario DEPENDS occplan_scene PRIVATE_DEPENDS yaml-cpp)
 occplan_add_module(perception DEPENDS occplan_scene PRIVATE_DEPENDS yaml-cpp)
 occplan_add_module(render DEPENDS occplan_scene occplan_perception PRIVATE_DEPENDS PkgConfig::CAIRO)
+# Real-data scene sources.
+occplan_add_module(womd DEPENDS occplan_scene PRIVATE_DEPENDS protobuf::libprotobuf)
+file(GLOB OCCPLAN_WOMD_PROTOS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/proto/*.proto")
+if(OCCPLAN_WOMD_PROTOS)
+  # Generated code stays private to the module: public headers never include it.
+  protobuf_generate(TARGET occplan_womd LANGUAGE cpp PROTOS ${OCCPLAN_WOMD_PROTOS}
+                    IMPORT_DIRS "${CMAKE_CURRENT_SOURCE_DIR}/proto"
+                    PROTOC_OUT_DIR "${CMAKE_CURRENT_BINARY_DIR}/proto")
+  target_include_directories(occplan_womd PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/proto")
+endif()
+occplan_add_module(commonroad DEPENDS occplan_scene PRIVATE_DEPENDS pugixml::pugixml)
 
 # The umbrella target users link: occplan::occplan.
 add_library(occplan INTERFACE)

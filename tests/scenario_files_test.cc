@@ -21,13 +21,7 @@ namespace occplan {
 namespace {
 namespace fs = std::filesystem;
 
-std::vector<std::string> ScenarioFiles() {
-  std::vector<std::string> files;
-  for (const auto& entry : fs::directory_iterator(testing::SourceDir() + "/scenarios"))
-    if (entry.path().extension() == ".yaml") files.push_back(entry.path().string());
-  std::sort(files.begin(), files.end());
-  return files;
-}
+using testing::ScenarioFiles;
 
 /// Track indices of agents that move at some step (speed above 0.05 m/s).
 bool Moves(const Track& track) {

@@ -14,13 +14,7 @@ namespace occplan {
 namespace {
 namespace fs = std::filesystem;
 
-std::vector<std::string> ScenarioFiles() {
-  std::vector<std::string> files;
-  for (const auto& entry : fs::directory_iterator(testing::SourceDir() + "/scenarios"))
-    if (entry.path().extension() == ".yaml") files.push_back(entry.path().string());
-  std::sort(files.begin(), files.end());
-  return files;
-}
+using testing::ScenarioFiles;
 
 class ScenarioRenderTest : public ::testing::TestWithParam<std::string> {};
 

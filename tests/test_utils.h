@@ -44,6 +44,9 @@ struct CliResult {
 /// Runs the built `occplan` binary with `args` (shell-quoted here).
 CliResult RunCli(const std::vector<std::string>& args);
 
+/// Every scenarios/*.yaml file of the source tree, sorted by path.
+std::vector<std::string> ScenarioFiles();
+
 /// A fresh empty temporary directory for the current test.
 std::string TempDir();
 
