@@ -57,16 +57,29 @@ endfunction()
 occplan_add_module(scene)
 occplan_add_module(scenario DEPENDS occplan_scene PRIVATE_DEPENDS yaml-cpp)
 occplan_add_module(perception DEPENDS occplan_scene PRIVATE_DEPENDS yaml-cpp)
+# Assignment problems (Hungarian matching for training and evaluation).
+occplan_add_module(matching)
 occplan_add_module(render DEPENDS occplan_scene occplan_perception PRIVATE_DEPENDS PkgConfig::CAIRO)
 # Real-data scene sources.
 occplan_add_module(womd DEPENDS occplan_scene PRIVATE_DEPENDS protobuf::libprotobuf)
 file(GLOB OCCPLAN_WOMD_PROTOS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/proto/*.proto")
 if(OCCPLAN_WOMD_PROTOS)
-  # Generated code stays private to the module: public headers never include it.
-  protobuf_generate(TARGET occplan_womd LANGUAGE cpp PROTOS ${OCCPLAN_WOMD_PROTOS}
+  # Generated code stays private to the module: public headers never include it. APPEND_PATH
+  # makes protoc see proto/ as the import root, so the files land directly in build/proto/
+  # (which protoc does not create itself).
+  file(MAKE_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/proto")
+  protobuf_generate(TARGET occplan_womd LANGUAGE cpp PROTOS ${OCCPLAN_WOMD_PROTOS} APPEND_PATH
                     IMPORT_DIRS "${CMAKE_CURRENT_SOURCE_DIR}/proto"
-                    PROTOC_OUT_DIR "${CMAKE_CURRENT_BINARY_DIR}/proto")
+                    PROTOC_OUT_DIR "${CMAKE_CURRENT_BINARY_DIR}/proto"
+                    OUT_VAR OCCPLAN_WOMD_GENERATED)
   target_include_directories(occplan_womd PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/proto")
+  # protoc's output is not ours to keep warning-free across protobuf versions: silence warnings
+  # in the generated *.pb.cc only (occplan's own sources keep every warning).
+  foreach(generated ${OCCPLAN_WOMD_GENERATED})
+    if(generated MATCHES "\\.pb\\.cc$")
+      set_source_files_properties(${generated} PROPERTIES COMPILE_OPTIONS "-w")
+    endif()
+  endforeach()
 endif()
 occplan_add_module(commonroad DEPENDS occplan_scene PRIVATE_DEPENDS pugixml::pugixml)
 

@@ -16,6 +16,7 @@
 #include "occplan/scenario/io.h"
 #include "occplan/scenario/layout.h"
 #include "occplan/scene/atomic_file.h"
+#include "occplan/womd/convert.h"
 #include "scene_input.h"
 
 namespace occplan::cli {
@@ -41,6 +42,18 @@ struct ObserveFlags {
     options.sensor_range_m = sensor_range_m;
     ValidateObservationOptions(options);
     return options;
+  }
+};
+
+/// Flags that say how to read INPUT.
+struct InputFlags {
+  SceneInputOptions options;
+  void AddTo(CLI::App* app) {
+    app->add_option("--record", options.record, "WOMD shards: index of the scenario record to read")
+        ->capture_default_str()
+        ->check(CLI::NonNegativeNumber);
+    app->add_flag("--global-frame", options.global_frame,
+                  "WOMD: keep the file's global frame (default: ego-centred at the current step)");
   }
 };
 
@@ -118,6 +131,9 @@ void RenderScene(const Scene& scene, const Observation& obs, const std::string& 
   MakeScenePicture(scene, &obs, options).Save(path);
 }
 
+constexpr const char* kInputHelp =
+    "Scene: FILE.yaml, FILE.tfrecord (WOMD), FILE.xml (CommonRoad) or generated:LAYOUT:SEED";
+
 int Main(int argc, char** argv) {
   CLI::App app{"occplan: occlusion-aware motion planning with non-redundant hidden-agent prediction"};
   app.require_subcommand(1);
@@ -150,16 +166,28 @@ int Main(int argc, char** argv) {
   std::string info_input;
   bool info_json = false;
   ObserveFlags info_flags;
-  info->add_option("INPUT", info_input, "Scene: FILE.yaml or generated:LAYOUT:SEED")->required();
+  InputFlags info_input_flags;
+  info->add_option("INPUT", info_input, kInputHelp)->required();
+  info_input_flags.AddTo(info);
   info_flags.AddTo(info);
   info->add_flag("--json", info_json, "Print one JSON object");
 
   CLI::App* render = scene_cmd->add_subcommand("render", "Draw a scene, its occlusion and anchors");
   std::string render_input, render_out;
   ObserveFlags render_flags;
-  render->add_option("INPUT", render_input, "Scene: FILE.yaml or generated:LAYOUT:SEED")->required();
+  InputFlags render_input_flags;
+  render->add_option("INPUT", render_input, kInputHelp)->required();
+  render_input_flags.AddTo(render);
   render_flags.AddTo(render);
   render->add_option("--out", render_out, "Output picture (.png or .svg)")->required();
+
+  CLI::App* convert = scene_cmd->add_subcommand(
+      "convert", "Convert a scene between formats: explicit scenario YAML or a WOMD TFRecord");
+  std::string convert_input, convert_out;
+  InputFlags convert_input_flags;
+  convert->add_option("INPUT", convert_input, kInputHelp)->required();
+  convert_input_flags.AddTo(convert);
+  convert->add_option("--out", convert_out, "Output file (.yaml or .tfrecord)")->required();
 
   try {
     app.parse(argc, argv);
@@ -196,7 +224,7 @@ int Main(int argc, char** argv) {
   }
   if (*info) {
     const ObservationOptions options = info_flags.ToOptions();
-    const Scene scene = LoadSceneInput(info_input);
+    const Scene scene = LoadSceneInput(info_input, info_input_flags.options);
     const Observation obs = Observe(scene, options, info_flags.seed);
     const nlohmann::json j = SceneInfoJson(scene, obs, info_flags);
     if (info_json)
@@ -208,10 +236,21 @@ int Main(int argc, char** argv) {
   if (*render) {
     CheckOutputExtension(render_out, {".png", ".svg"});
     const ObservationOptions options = render_flags.ToOptions();
-    const Scene scene = LoadSceneInput(render_input);
+    const Scene scene = LoadSceneInput(render_input, render_input_flags.options);
     const Observation obs = Observe(scene, options, render_flags.seed);
     RenderScene(scene, obs, render_out);
     std::printf("wrote %s\n", render_out.c_str());
+    return 0;
+  }
+  if (*convert) {
+    CheckOutputExtension(convert_out, {".yaml", ".yml", ".tfrecord"});
+    const Scene scene = LoadSceneInput(convert_input, convert_input_flags.options);
+    if (LowerExtension(convert_out) == ".tfrecord")
+      SaveWomdScenes({scene}, convert_out);
+    else
+      SaveSceneYaml(scene, convert_out);
+    std::printf("wrote %s (%s, %zu tracks)\n", convert_out.c_str(), scene.scenario_id().c_str(),
+                scene.tracks().size());
     return 0;
   }
   return 0;

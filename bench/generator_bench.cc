@@ -1,9 +1,13 @@
 // Throughput of the procedural generator: whole scenes (sampling + compilation) per second, per
 // layout and with a random layout, plus sampling and compilation alone to show where the time
 // goes. Run: generator_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+// The program opts in to TuneAllocatorForSceneGeneration(), as a data pipeline would; set
+// OCCPLAN_DEFAULT_ALLOCATOR=1 to measure with glibc's default allocator settings instead.
 #include <benchmark/benchmark.h>
 
 #include <cstdint>
+#include <cstdlib>
+#include <string>
 #include <vector>
 
 #include "occplan/scenario/generator.h"
@@ -18,9 +22,14 @@ GeneratorOptions OptionsFor(int layout) {
   return options;
 }
 
+const bool kAllocatorTuned =
+    std::getenv("OCCPLAN_DEFAULT_ALLOCATOR") == nullptr && TuneAllocatorForSceneGeneration();
+
 void SetLabel(benchmark::State& state) {
   const int layout = static_cast<int>(state.range(0));
-  state.SetLabel(layout > 0 ? LayoutKindName(static_cast<LayoutKind>(layout)) : "random");
+  state.SetLabel(std::string(layout > 0 ? LayoutKindName(static_cast<LayoutKind>(layout))
+                                        : "random") +
+                 (kAllocatorTuned ? " (allocator tuned)" : " (default allocator)"));
 }
 
 // Sampling and compilation: what a data pipeline pays per scene.

@@ -25,6 +25,8 @@ PACKAGES=(
   libcairo2-dev libgif-dev
   # tests, benchmarks, references
   libgtest-dev libgmock-dev libbenchmark-dev python3-scipy
+  # fuzzing (libFuzzer with AddressSanitizer and UndefinedBehaviorSanitizer)
+  clang libclang-rt-14-dev
 )
 
 missing=()

@@ -33,3 +33,6 @@ add_test(NAME install_consumer
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(install_consumer PROPERTIES TIMEOUT 600 LABELS install)
+
+# libFuzzer targets with their bounded CTest runs.
+add_subdirectory(fuzz)

@@ -444,6 +444,54 @@ TEST(ScenarioIoTest, ExplicitSceneRoundTripsExactly) {
   EXPECT_EQ(SceneToYaml(back), text);
 }
 
+TEST(ScenarioIoTest, GoalRegionsAndRangesRoundTripExactly) {
+  SceneData d = testing::MakeSceneData({}, 5);
+  PlanningGoal goal;
+  goal.position = {0.1, -1.0 / 3.0};
+  goal.tolerance_m = 2.5;
+  goal.regions = {{{0, 0}, {1e-300, 0.1}, {0.3, 7.0 / 3.0}}, {{-5, -5}, {5, -5}, {5, 5}, {-5, 5}}};
+  goal.has_position_goal = false;
+  goal.time_window_s = std::make_pair(0.1 * 3, 0.1 * 3);
+  goal.orientation_range_rad = std::make_pair(-0.81093, 4.0);
+  goal.speed_range_mps = std::make_pair(0.0, 1.0 / 7.0);
+  d.goal = goal;
+  const Scene scene(d);
+  const std::string text = SceneToYaml(scene);
+  const Scene back = ParseSceneYaml(text, "goal.yaml");
+  EXPECT_TRUE(back == scene) << text;
+  ASSERT_TRUE(back.goal()->time_window_s);
+  EXPECT_EQ(Bits(back.goal()->time_window_s->first), Bits(0.1 * 3));
+  EXPECT_EQ(Bits(back.goal()->regions[0][1].x), Bits(1e-300));
+  EXPECT_EQ(SceneToYaml(back), text);
+
+  // Each refinement alone round-trips, and a plain point goal writes none of the new keys.
+  d.goal = PlanningGoal{};
+  d.goal->position = {3, 4};
+  const std::string plain = SceneToYaml(Scene(d));
+  for (const char* key : {"regions", "has_position_goal", "time_window_s", "orientation_range_rad",
+                          "speed_range_mps"})
+    EXPECT_EQ(plain.find(key), std::string::npos) << key;
+  d.goal->speed_range_mps = std::make_pair(1.0, 2.0);
+  EXPECT_EQ(ParseSceneYaml(SceneToYaml(Scene(d)), "g.yaml"), Scene(d));
+}
+
+TEST(ScenarioIoTest, GoalRangeWithStartAfterEndIsRejectedAtTheGoal) {
+  SceneData d = testing::MakeSceneData({}, 5);
+  d.goal = PlanningGoal{};
+  d.goal->speed_range_mps = std::make_pair(1.0, 2.0);
+  std::string text = SceneToYaml(Scene(d));
+  const std::size_t at = text.find("speed_range_mps: [1, 2]");
+  ASSERT_NE(at, std::string::npos) << text;
+  text.replace(at, 23, "speed_range_mps: [3, 2]");
+  try {
+    ParseSceneYaml(text, "g.yaml");
+    FAIL() << "no error";
+  } catch (const std::exception& e) {
+    EXPECT_THAT(e.what(), HasSubstr("scene.goal"));
+    EXPECT_THAT(e.what(), HasSubstr("speed_range_mps [3, 2] has start > end"));
+  }
+}
+
 TEST(ScenarioIoTest, RandomScenesRoundTripExactly) {
   std::mt19937_64 rng(77);
   for (int i = 0; i < 20; ++i) {

@@ -2,15 +2,20 @@
 // walking, stops) at 10 Hz. docs/layouts.md ("behaviours") describes the rules.
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <memory>
-#include <optional>
 #include <sstream>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
 #include "occplan/scenario/layout.h"
+#include "road_map_cache.h"
+
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 namespace occplan {
 namespace {
@@ -87,9 +92,10 @@ double NearestOnPolyline(const std::vector<Vec2>& line, const Vec2& p, std::size
 // A path prepared for simulation: collinear vertices merged, cumulative arc length and unit
 // tangents per segment, so positions and projections need no square roots or searches.
 struct PathTable {
-  std::vector<Vec2> p;        // vertices [m]
-  std::vector<double> s;      // arc length at each vertex [m]
-  std::vector<Vec2> tangent;  // unit direction of segment i
+  std::vector<Vec2> p;          // vertices [m]
+  std::vector<double> s;        // arc length at each vertex [m]
+  std::vector<Vec2> tangent;    // unit direction of segment i
+  std::vector<double> heading;  // heading of segment i [rad], atan2 of its tangent
   std::vector<double> seg_len;
   double length = 0.0;
   // Runs of consecutive segments with their bounding boxes, for cheap rejection.
@@ -115,11 +121,17 @@ struct PathTable {
       p.push_back(q);
     }
     s.assign(p.size(), 0.0);
+    const std::size_t segments = p.empty() ? 0 : p.size() - 1;
+    seg_len.reserve(segments);
+    tangent.reserve(segments);
+    heading.reserve(segments);
+    chunks.reserve((segments + kChunkSegments - 1) / kChunkSegments);
     for (std::size_t i = 0; i + 1 < p.size(); ++i) {
       const Vec2 d = p[i + 1] - p[i];
       const double len = std::sqrt(d.SquaredNorm());
       seg_len.push_back(len);
       tangent.push_back(d * (1.0 / len));
+      heading.push_back(std::atan2(tangent.back().y, tangent.back().x));
       s[i + 1] = s[i] + len;
     }
     length = s.empty() ? 0.0 : s.back();
@@ -225,9 +237,8 @@ void UpdateSnapshot(Actor* a) {
   const PathTable& path = *a->path;
   a->seg = path.SegmentAt(a->s, a->seg);
   a->pos = path.PointAt(a->s, a->seg);
-  const Vec2& t = path.tangent[a->seg];
-  a->heading = std::atan2(t.y, t.x);
-  a->vel = t * a->v;
+  a->heading = path.heading[a->seg];
+  a->vel = path.tangent[a->seg] * a->v;
 }
 
 // Whether the actor waits at step time t: before its start time or standing at a stop. Advances
@@ -390,15 +401,15 @@ void CheckIdm(const IdmParams& idm, const std::string& owner) {
   CheckPositive(idm.exponent, owner, "idm.exponent");
 }
 
-// The road map of a layout, built once per thread for consecutive scenes with the same layout
-// (BuildRoadMap is a pure function of the spec, so this changes no result).
-const RoadMap& CachedRoadMap(const LayoutSpec& layout) {
-  thread_local std::optional<RoadMap> cached;
-  if (!cached || !(cached->spec == layout)) cached = BuildRoadMap(layout);
-  return *cached;
-}
-
 }  // namespace
+
+std::shared_ptr<const RoadMap> SharedRoadMap(const LayoutSpec& layout) {
+  thread_local std::shared_ptr<const RoadMap> cached;
+  if (!cached || !(cached->spec == layout)) {
+    cached = std::make_shared<const RoadMap>(BuildRoadMap(layout));
+  }
+  return cached;
+}
 
 std::vector<Vec2> ResolveRoute(const RoadMap& map, const RouteSpec& route,
                                const std::string& owner) {
@@ -463,7 +474,8 @@ std::vector<Vec2> ResolveRoute(const RoadMap& map, const RouteSpec& route,
 }
 
 Scene CompileScenario(const ScenarioSpec& spec) {
-  const RoadMap& map = CachedRoadMap(spec.layout);
+  const std::shared_ptr<const RoadMap> shared_map = SharedRoadMap(spec.layout);
+  const RoadMap& map = *shared_map;
 
   // Validate and set up the actors; ego first.
   std::vector<Actor> actors;
@@ -635,12 +647,12 @@ Scene CompileScenario(const ScenarioSpec& spec) {
   for (std::size_t i = 0; i < actors.size(); ++i) {
     data.tracks[i].id = actors[i].id;
     data.tracks[i].type = actors[i].type;
-    data.tracks[i].states.resize(kWomdNumSteps);
+    data.tracks[i].states.reserve(kWomdNumSteps);
   }
   std::vector<double> next_s(actors.size()), next_v(actors.size());
   for (int step = 0; step < kWomdNumSteps; ++step) {
     for (std::size_t i = 0; i < actors.size(); ++i)
-      data.tracks[i].states[step] = StateOf(actors[i]);
+      data.tracks[i].states.push_back(StateOf(actors[i]));
     if (step + 1 == kWomdNumSteps) break;
     const double t = data.timestamps_s[step];
     for (std::size_t i : movers) {
@@ -692,6 +704,26 @@ Scene CompileScenario(const ScenarioSpec& spec) {
   goal.route = std::move(ego_route_points.front());
   data.goal = std::move(goal);
   return Scene(std::move(data));
+}
+
+
+bool TuneAllocatorForSceneGeneration() {
+  // A compiled scene holds about 0.3-0.6 MB in small blocks (one state vector per track, one
+  // point vector per map feature). With glibc's default trim threshold (128 KiB) freeing a scene
+  // hands that memory back to the kernel, and the next scene page-faults it in again: on the
+  // 2-core VM of docs/benchmarks.md that was about 40 faults and half the time of a generated
+  // scene. Asking glibc to keep up to 32 MiB of freed heap removes those faults. It changes a
+  // process-wide setting, so the library never does it on its own: callers that generate many
+  // scenes (benchmarks, data pipelines) opt in. The user's own glibc settings always win.
+#if defined(__GLIBC__)
+  constexpr int kRetainedHeapBytes = 32 << 20;
+  if (std::getenv("MALLOC_TRIM_THRESHOLD_") != nullptr ||
+      std::getenv("MALLOC_TOP_PAD_") != nullptr || std::getenv("GLIBC_TUNABLES") != nullptr)
+    return false;
+  return mallopt(M_TRIM_THRESHOLD, kRetainedHeapBytes) == 1;
+#else
+  return false;
+#endif
 }
 
 }  // namespace occplan

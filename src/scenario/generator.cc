@@ -14,6 +14,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -22,6 +23,7 @@
 #include <vector>
 
 #include "occplan/scenario/layout.h"
+#include "road_map_cache.h"
 
 namespace occplan {
 namespace {
@@ -205,29 +207,143 @@ double SquaredPolylineDistance(const Vec2& p, const std::vector<Vec2>& line) {
   return best;
 }
 
-// ArcLengthPath::Project without its per-segment hypot: the arc length of the nearest point of
-// `path` to p and the signed lateral offset (left positive).
-void Project(const ArcLengthPath& path, const Vec2& p, double* s_out, double* lateral_out) {
-  const std::vector<Vec2>& pts = path.points();
-  double best = std::numeric_limits<double>::infinity();
-  double s_before = 0.0;
-  *s_out = 0.0;
-  *lateral_out = 0.0;
-  for (std::size_t i = 0; i + 1 < pts.size(); ++i) {
-    const Vec2 ab = pts[i + 1] - pts[i];
-    const double len2 = ab.SquaredNorm();
-    const double t = len2 > 0.0 ? std::clamp((p - pts[i]).Dot(ab) / len2, 0.0, 1.0) : 0.0;
-    const Vec2 off = p - (pts[i] + ab * t);
-    const double d2 = off.SquaredNorm();
-    const double len = std::sqrt(len2);
-    if (d2 < best) {
-      best = d2;
-      *s_out = s_before + t * len;
-      const double side = ab.Cross(off);
-      *lateral_out = side >= 0.0 ? std::sqrt(d2) : -std::sqrt(d2);
+// Squared distance from p to the axis-aligned box [lo, hi] (0 inside) [m^2].
+double SquaredBoxDistance(const Vec2& p, const Aabb& box) {
+  const double dx = std::max({box.lo.x - p.x, 0.0, p.x - box.hi.x});
+  const double dy = std::max({box.lo.y - p.y, 0.0, p.y - box.hi.y});
+  return dx * dx + dy * dy;
+}
+
+// Whether a segment whose vertices lie in a box at squared distance `box_d2` from a point can
+// come nearer to it than squared distance `best`. The slack covers the rounding of the nearest
+// point computed on the segment (far below 1e-9 m at map coordinates), so skipping a box when
+// this is false never changes a minimum.
+bool MayImprove(double box_d2, double best) {
+  return box_d2 <= best * (1.0 + 1e-6) + 1e-12;
+}
+
+// Segments per bounding box in PathGeometry.
+constexpr std::size_t kChunkSegments = 8;
+
+// A path prepared for the generator's many queries: the ArcLengthPath plus per-segment
+// lengths, cumulative arc lengths, headings and bounding boxes of runs of segments. Every query
+// returns bit for bit what the plain computation on the ArcLengthPath returns (same operations
+// in the same order); the tables only remove repeated square roots, arctangents and segments
+// that cannot hold the answer.
+class PathGeometry {
+ public:
+  explicit PathGeometry(std::vector<Vec2> points) : path_(std::move(points)) {
+    const std::vector<Vec2>& pts = path_.points();
+    const std::size_t n = pts.size();
+    vertex_s_.reserve(n);
+    double s = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i > 0) s += Distance(pts[i - 1], pts[i]);  // As ArcLengthPath accumulates.
+      vertex_s_.push_back(s);
     }
-    s_before += len;
+    const std::size_t segments = n >= 2 ? n - 1 : 0;
+    seg_len_.reserve(segments);
+    seg_s_.reserve(segments);
+    heading_.reserve(segments);
+    double s_before = 0.0;
+    for (std::size_t i = 0; i < segments; ++i) {
+      const Vec2 ab = pts[i + 1] - pts[i];
+      const double len = std::sqrt(ab.SquaredNorm());
+      seg_s_.push_back(s_before);
+      seg_len_.push_back(len);
+      heading_.push_back(std::atan2(ab.y, ab.x));
+      s_before += len;
+    }
+    for (std::size_t first = 0; first < segments; first += kChunkSegments) {
+      Chunk chunk;
+      chunk.first = first;
+      chunk.last = std::min(first + kChunkSegments, segments) - 1;
+      for (std::size_t i = first; i <= chunk.last + 1; ++i) chunk.box.Add(pts[i]);
+      chunks_.push_back(chunk);
+    }
+    bounds_ = PolylineBounds(pts);
   }
+
+  const ArcLengthPath& path() const { return path_; }
+  const std::vector<Vec2>& points() const { return path_.points(); }
+  double length() const { return path_.length(); }
+  bool empty() const { return path_.empty(); }
+  /// Bounding box of all vertices.
+  const Aabb& bounds() const { return bounds_; }
+
+  /// ArcLengthPath::PointAt.
+  Vec2 PointAt(double s) const {
+    const std::vector<Vec2>& pts = path_.points();
+    if (pts.empty()) return {};
+    if (pts.size() == 1) return pts[0];
+    const std::size_t i = SegmentAt(s);
+    const double t = (s - vertex_s_[i]) / (vertex_s_[i + 1] - vertex_s_[i]);
+    return pts[i] + (pts[i + 1] - pts[i]) * t;
+  }
+  /// ArcLengthPath::HeadingAt.
+  double HeadingAt(double s) const { return heading_.empty() ? 0.0 : heading_[SegmentAt(s)]; }
+
+  /// The arc length of the nearest point of the path to p and the signed lateral offset (left
+  /// positive); the first nearest segment wins ties.
+  void Project(const Vec2& p, double* s_out, double* lateral_out) const {
+    const std::vector<Vec2>& pts = path_.points();
+    double best = std::numeric_limits<double>::infinity();
+    *s_out = 0.0;
+    *lateral_out = 0.0;
+    for (const Chunk& chunk : chunks_) {
+      if (!MayImprove(SquaredBoxDistance(p, chunk.box), best)) continue;
+      for (std::size_t i = chunk.first; i <= chunk.last; ++i) {
+        const Vec2 ab = pts[i + 1] - pts[i];
+        const double len2 = ab.SquaredNorm();
+        const double t = len2 > 0.0 ? std::clamp((p - pts[i]).Dot(ab) / len2, 0.0, 1.0) : 0.0;
+        const Vec2 off = p - (pts[i] + ab * t);
+        const double d2 = off.SquaredNorm();
+        if (d2 < best) {
+          best = d2;
+          *s_out = seg_s_[i] + t * seg_len_[i];
+          const double side = ab.Cross(off);
+          *lateral_out = side >= 0.0 ? std::sqrt(d2) : -std::sqrt(d2);
+        }
+      }
+    }
+  }
+
+  /// False when every point of the path is farther than `margin` from p.
+  bool Near(const Vec2& p, double margin) const {
+    const double reach = margin + 1e-9;
+    for (const Chunk& chunk : chunks_) {
+      if (SquaredBoxDistance(p, chunk.box) <= reach * reach) return true;
+    }
+    return false;
+  }
+
+ private:
+  struct Chunk {
+    std::size_t first = 0, last = 0;  // Segment index range [first, last].
+    Aabb box;                         // Bounding box of the vertices first .. last + 1.
+  };
+
+  // ArcLengthPath::SegmentAt: the segment [i, i + 1] holding s, clamped to the path.
+  std::size_t SegmentAt(double s) const {
+    const auto it = std::upper_bound(vertex_s_.begin(), vertex_s_.end(), s);
+    const std::size_t i =
+        it == vertex_s_.begin() ? 0 : static_cast<std::size_t>(it - vertex_s_.begin()) - 1;
+    return std::min(i, path_.points().size() - 2);
+  }
+
+  ArcLengthPath path_;
+  std::vector<double> vertex_s_;  // Arc length at each vertex, as ArcLengthPath has it [m].
+  std::vector<double> seg_len_;   // Length of segment i from its squared length [m].
+  std::vector<double> seg_s_;     // Sum of seg_len_ before segment i [m].
+  std::vector<double> heading_;   // Heading of segment i [rad].
+  std::vector<Chunk> chunks_;
+  Aabb bounds_;
+};
+
+using PathPtr = std::shared_ptr<const PathGeometry>;
+
+void Project(const PathGeometry& path, const Vec2& p, double* s_out, double* lateral_out) {
+  path.Project(p, s_out, lateral_out);
 }
 
 // Bounding circle radius of a box of this size.
@@ -240,7 +356,7 @@ double HalfDiagonal(double length, double width) {
 // standing still before start_time and during each stop. Queue followers are additionally held
 // behind their leader on the same path.
 struct MotionPlan {
-  ArcLengthPath path;
+  PathPtr path;
   double start_s = 0.0;
   double speed_mps = 0.0;
   double start_time_s = 0.0;
@@ -255,10 +371,10 @@ struct MotionPlan {
       if (t <= reach) break;
       s = stop.at_s;
       clock = reach + stop.duration_s;
-      if (t <= clock) return std::min(s, path.length());
+      if (t <= clock) return std::min(s, path->length());
     }
     if (t > clock) s += speed_mps * (t - clock);
-    return std::min(s, path.length());
+    return std::min(s, path->length());
   }
   /// Time at which the agent reaches arc length `target` (infinite when never within 9 s).
   double TimeAt(double target) const {
@@ -287,7 +403,7 @@ struct Placed {
   double width = 0.0;         // Box width [m].
   double time_headway = 1.5;  // Drivers: IDM time gap [s].
   double radius = 0.0;        // Bounding circle radius of the box.
-  ArcLengthPath path;         // Drivers: the route.
+  PathPtr path;               // Drivers: the route.
   std::array<OrientedBox, kForecastSamples> boxes;  // Forecast (static: all equal).
 };
 
@@ -295,7 +411,7 @@ void ForecastBoxes(const MotionPlan& plan, double length, double width,
                    std::array<OrientedBox, kForecastSamples>* boxes) {
   for (int k = 0; k < kForecastSamples; ++k) {
     const double s = plan.ArcLengthAt(k * kForecastStepS);
-    (*boxes)[k] = OrientedBox{plan.path.PointAt(s), plan.path.HeadingAt(s), length, width};
+    (*boxes)[k] = OrientedBox{plan.path->PointAt(s), plan.path->HeadingAt(s), length, width};
   }
 }
 
@@ -320,6 +436,8 @@ struct Crosser {
   MotionPlan plan;
   double width_m = 0.7;
   Aabb bounds;
+  /// Time [s] and forecast position [m] every 0.2 s over the scene, for the yield checks.
+  std::vector<std::pair<double, Vec2>> samples;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -330,12 +448,12 @@ class Generator {
 
   ScenarioSpec Run() {
     SampleLayout();
-    map_ = BuildRoadMap(spec_.layout);
+    map_ = SharedRoadMap(spec_.layout);
     IndexLanes();
     PlaceEgo();
     PlaceParked();
     if (rng_.Bernoulli(options_.crossing_between_parked_probability)) AddCrossingBetweenParked();
-    if (spec_.layout.crosswalks && !map_.crossing_paths.empty() &&
+    if (spec_.layout.crosswalks && !map_->crossing_paths.empty() &&
         rng_.Bernoulli(options_.crossing_at_crosswalk_probability)) {
       AddCrosswalkCrossing();
     }
@@ -385,18 +503,44 @@ class Generator {
   }
 
   void IndexLanes() {
-    has_predecessor_.assign(map_.lanes.size(), false);
-    for (const NamedLane& lane : map_.lanes) {
+    const std::size_t n = map_->lanes.size();
+    // Lane indices by name, in name order (the first of equal names first, as FindLane).
+    std::vector<std::size_t> by_name(n);
+    for (std::size_t i = 0; i < n; ++i) by_name[i] = i;
+    std::stable_sort(by_name.begin(), by_name.end(), [&](std::size_t a, std::size_t b) {
+      return map_->lanes[a].name < map_->lanes[b].name;
+    });
+    auto lanes_named = [&](const std::string& name) {
+      const auto lo = std::lower_bound(
+          by_name.begin(), by_name.end(), name,
+          [&](std::size_t lane, const std::string& v) { return map_->lanes[lane].name < v; });
+      const auto hi = std::upper_bound(
+          lo, by_name.end(), name,
+          [&](const std::string& v, std::size_t lane) { return v < map_->lanes[lane].name; });
+      return std::make_pair(lo, hi);
+    };
+    has_predecessor_.assign(n, false);
+    successors_.assign(n, {});
+    lane_length_.assign(n, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const NamedLane& lane = map_->lanes[i];
+      lane_length_[i] = PolylineLength(lane.points);
       for (const std::string& next : lane.successors) {
-        for (std::size_t i = 0; i < map_.lanes.size(); ++i) {
-          if (map_.lanes[i].name == next) has_predecessor_[i] = true;
-        }
+        const auto [lo, hi] = lanes_named(next);
+        for (auto it = lo; it != hi; ++it) has_predecessor_[*it] = true;
+        successors_[i].push_back(lo == hi ? kNoLane : *lo);
       }
     }
-    for (const NamedLane& lane : map_.lanes) simple_lanes_.push_back(Simplify(lane.points));
-    for (const auto& walk : map_.sidewalk_paths) simple_walks_.push_back(Simplify(walk));
-    for (std::size_t i = 0; i < map_.lanes.size(); ++i) {
-      if (map_.lanes[i].points.size() < 2) continue;
+    for (const NamedLane& lane : map_->lanes) {
+      simple_lanes_.push_back(Simplify(lane.points));
+      simple_lane_bounds_.push_back(PolylineBounds(simple_lanes_.back()));
+    }
+    for (const auto& walk : map_->sidewalk_paths) {
+      simple_walks_.push_back(Simplify(walk));
+      simple_walk_bounds_.push_back(PolylineBounds(simple_walks_.back()));
+    }
+    for (std::size_t i = 0; i < map_->lanes.size(); ++i) {
+      if (map_->lanes[i].points.size() < 2) continue;
       drivable_lanes_.push_back(i);
       if (!has_predecessor_[i]) entry_lanes_.push_back(i);
     }
@@ -410,42 +554,53 @@ class Generator {
   // A route from lane `first` following random successors until it is `min_length_m` long.
   // kerb_only: only successors whose name ends in "_1" (when there are any).
   std::vector<std::string> RandomRoute(std::size_t first, double min_length_m, bool kerb_only) {
-    std::vector<std::string> route = {map_.lanes[first].name};
-    const NamedLane* lane = &map_.lanes[first];
-    double length = PolylineLength(lane->points);
-    while (length < min_length_m && route.size() < 8 && !lane->successors.empty()) {
-      std::vector<const NamedLane*> next;
-      for (const std::string& name : lane->successors) {
-        const NamedLane* candidate = map_.FindLane(name);
-        if (candidate == nullptr || candidate->points.size() < 2) continue;
-        if (kerb_only && !IsKerbLane(name)) continue;
+    std::vector<std::string> route = {map_->lanes[first].name};
+    std::size_t lane = first;
+    double length = lane_length_[lane];
+    std::vector<std::size_t> next;
+    while (length < min_length_m && route.size() < 8 && !successors_[lane].empty()) {
+      next.clear();
+      const NamedLane& current = map_->lanes[lane];
+      for (std::size_t k = 0; k < current.successors.size(); ++k) {
+        const std::size_t candidate = successors_[lane][k];
+        if (candidate == kNoLane || map_->lanes[candidate].points.size() < 2) continue;
+        if (kerb_only && !IsKerbLane(current.successors[k])) continue;
         next.push_back(candidate);
       }
       if (next.empty() && kerb_only) {
-        for (const std::string& name : lane->successors) {
-          const NamedLane* candidate = map_.FindLane(name);
-          if (candidate != nullptr && candidate->points.size() >= 2) next.push_back(candidate);
+        for (const std::size_t candidate : successors_[lane]) {
+          if (candidate != kNoLane && map_->lanes[candidate].points.size() >= 2) {
+            next.push_back(candidate);
+          }
         }
       }
       if (next.empty()) break;
       lane = next[rng_.Index(next.size())];
-      route.push_back(lane->name);
-      length += PolylineLength(lane->points);
+      route.push_back(map_->lanes[lane].name);
+      length += lane_length_[lane];
     }
     return route;
   }
 
-  ArcLengthPath RoutePath(const std::vector<std::string>& lanes, const std::string& owner) {
+  // The resolved, simplified route of `lanes`; built once per scene for each lane sequence
+  // (the generator tries the same routes many times).
+  PathPtr RoutePath(const std::vector<std::string>& lanes, const std::string& owner) {
+    for (const auto& [key, path] : route_cache_) {
+      if (key == lanes) return path;
+    }
     RouteSpec route;
     route.lanes = lanes;
-    return ArcLengthPath(Simplify(ResolveRoute(map_, route, owner)));
+    PathPtr path =
+        std::make_shared<const PathGeometry>(Simplify(ResolveRoute(*map_, route, owner)));
+    route_cache_.emplace_back(lanes, path);
+    return path;
   }
 
   // Arc length along `path` (the resolved `lanes`) where the route leaves its first lane: the
   // junction entry, or a branch off the middle of a lane (parking lot). -1 for one lane.
-  double BranchS(const ArcLengthPath& path, const std::vector<std::string>& lanes) const {
+  double BranchS(const PathGeometry& path, const std::vector<std::string>& lanes) const {
     if (lanes.size() < 2) return -1.0;
-    const NamedLane* next = map_.FindLane(lanes[1]);
+    const NamedLane* next = map_->FindLane(lanes[1]);
     if (next == nullptr || next->points.empty()) return -1.0;
     double s = 0, lateral = 0;
     Project(path, next->points.front(), &s, &lateral);
@@ -454,9 +609,9 @@ class Generator {
 
   // Where a driver on `path` stops before its branch at `branch_s`: its front 1 m before the
   // crosswalk that crosses the path within 12 m before the branch, else 1 m before the branch.
-  double StopLineS(const ArcLengthPath& path, double branch_s) const {
+  double StopLineS(const PathGeometry& path, double branch_s) const {
     double line = branch_s - 1.0;
-    for (const auto& crossing : map_.crossing_paths) {
+    for (const auto& crossing : map_->crossing_paths) {
       if (crossing.size() < 2) continue;
       // The walking line runs along the crosswalk's middle; the crosswalk is 4 m wide.
       for (std::size_t i = 0; i + 1 < crossing.size(); ++i) {
@@ -483,7 +638,7 @@ class Generator {
     std::vector<std::size_t> candidates;
     const bool prefer_kerb = rng_.Bernoulli(0.7);
     for (std::size_t i : entry_lanes_) {
-      if (!prefer_kerb || IsKerbLane(map_.lanes[i].name)) candidates.push_back(i);
+      if (!prefer_kerb || IsKerbLane(map_->lanes[i].name)) candidates.push_back(i);
     }
     if (candidates.empty()) candidates = entry_lanes_;
     const std::size_t first = candidates[rng_.Index(candidates.size())];
@@ -494,13 +649,13 @@ class Generator {
     // crosswalk on the route, else the middle of the route.
     double poi_s = -1.0;
     if (ego.route.lanes.size() >= 2) {
-      poi_s = BranchS(ego_path_, ego.route.lanes);
+      poi_s = BranchS(*ego_path_, ego.route.lanes);
     } else {
       double best = std::numeric_limits<double>::infinity();
-      for (const auto& crossing : map_.crossing_paths) {
+      for (const auto& crossing : map_->crossing_paths) {
         for (const Vec2& p : crossing) {
           double s = 0, lateral = 0;
-          Project(ego_path_, p, &s, &lateral);
+          Project(*ego_path_, p, &s, &lateral);
           if (std::abs(lateral) < 0.5 * spec_.layout.lane_width_m + 0.5 && s < best &&
               s > start_distance) {
             best = s;
@@ -509,15 +664,15 @@ class Generator {
       }
       if (std::isfinite(best)) poi_s = best;
     }
-    if (poi_s < 0) poi_s = 0.5 * ego_path_.length();
-    ego.start_s = std::clamp(poi_s - start_distance, 0.0, std::max(0.0, ego_path_.length() - 1));
+    if (poi_s < 0) poi_s = 0.5 * ego_path_->length();
+    ego.start_s = std::clamp(poi_s - start_distance, 0.0, std::max(0.0, ego_path_->length() - 1));
     ego.goal_s = -1.0;
     ego.goal_tolerance_m = 2.0;
 
     ego_plan_.path = ego_path_;
     ego_plan_.start_s = ego.start_s;
     ego_plan_.speed_mps = ego.speed_mps;
-    ego_now_ = ego_path_.PointAt(ego.start_s + ego.speed_mps * kCurrentTimeS);
+    ego_now_ = ego_path_->PointAt(ego.start_s + ego.speed_mps * kCurrentTimeS);
 
     Placed placed;
     placed.kind = Placed::Kind::kVehicle;
@@ -536,21 +691,21 @@ class Generator {
 
   // --- Parked vehicles -----------------------------------------------------------------------
   void PlaceParked() {
-    const std::size_t n = map_.parking_spaces.size();
+    const std::size_t n = map_->parking_spaces.size();
     occupied_.assign(n, false);
     parked_box_.assign(n, OrientedBox{});
     if (n == 0) return;
     const double occupancy =
         rng_.Uniform(options_.min_parking_occupancy, options_.max_parking_occupancy);
     for (std::size_t i = 0; i < n; ++i) {
-      const OrientedBox& space = map_.parking_spaces[i];
+      const OrientedBox& space = map_->parking_spaces[i];
       // A truck over this space and the next one along the row, when both are free.
       const bool try_truck = rng_.Bernoulli(options_.parked_truck_probability);
       const bool fill = rng_.Bernoulli(occupancy);
       if (occupied_[i]) continue;
       if (try_truck && fill && i + 1 < n && !occupied_[i + 1] &&
-          AlongNeighbours(space, map_.parking_spaces[i + 1])) {
-        const OrientedBox& next = map_.parking_spaces[i + 1];
+          AlongNeighbours(space, map_->parking_spaces[i + 1])) {
+        const OrientedBox& next = map_->parking_spaces[i + 1];
         const double span = (next.center - space.center).Norm() + space.length;
         OrientedBox truck;
         truck.center = (space.center + next.center) * 0.5;
@@ -597,7 +752,7 @@ class Generator {
   }
 
   bool AddParked(const OrientedBox& box, std::size_t space_index) {
-    if (!map_.Contains(box.center)) return false;
+    if (!map_->Contains(box.center)) return false;
     const double radius = HalfDiagonal(box.length, box.width);
     for (const Placed& other : static_) {
       const double reach = radius + other.radius;
@@ -629,7 +784,10 @@ class Generator {
   // Distance from p to the nearest lane centreline [m].
   double DistanceToLanes(const Vec2& p) const {
     double best = std::numeric_limits<double>::infinity();
-    for (const auto& lane : simple_lanes_) best = std::min(best, SquaredPolylineDistance(p, lane));
+    for (std::size_t i = 0; i < simple_lanes_.size(); ++i) {
+      if (!MayImprove(SquaredBoxDistance(p, simple_lane_bounds_[i]), best)) continue;
+      best = std::min(best, SquaredPolylineDistance(p, simple_lanes_[i]));
+    }
     return std::sqrt(best);
   }
 
@@ -643,7 +801,7 @@ class Generator {
       }
       if (SegmentHitsBox(ego_now_, p, parked.boxes[0])) return false;
     }
-    for (const MapFeature& feature : map_.features) {
+    for (const MapFeature& feature : map_->features) {
       if (feature.type == MapFeatureType::kStaticObstacle &&
           SegmentHitsPolygon(ego_now_, p, feature.points)) {
         return false;
@@ -677,7 +835,7 @@ class Generator {
     ForecastBoxes(plan, size, size, &placed->boxes);
     // Crossing the road, the path itself (not only the forecast samples) must keep clear of
     // parked vehicles; sidewalks do not reach parking spaces, the forecast suffices there.
-    const std::vector<Vec2>& points = plan.path.points();
+    const std::vector<Vec2>& points = plan.path->points();
     for (const Placed& parked : static_) {
       if (check_vehicles) {
         if (Conflicts(*placed, parked, 0.1)) return false;
@@ -702,7 +860,7 @@ class Generator {
       }
     }
     for (const Vec2& p : points) {
-      if (!map_.Contains(p)) return false;
+      if (!map_->Contains(p)) return false;
     }
     return true;
   }
@@ -714,7 +872,7 @@ class Generator {
     agent.length_m = size;
     agent.width_m = size;
     agent.behavior = BehaviorKind::kWalkPath;
-    agent.route.points = plan.path.points();
+    agent.route.points = plan.path->points();
     agent.start_s = plan.start_s;
     agent.speed_mps = plan.speed_mps;
     agent.start_time_s = plan.start_time_s;
@@ -726,7 +884,10 @@ class Generator {
       Crosser crosser;
       crosser.plan = plan;
       crosser.width_m = size;
-      crosser.bounds = PolylineBounds(plan.path.points());
+      crosser.bounds = PolylineBounds(plan.path->points());
+      for (double t = 0.0; t <= kSceneDurationS + 1e-9; t += 0.2) {
+        crosser.samples.emplace_back(t, plan.path->PointAt(plan.ArcLengthAt(t)));
+      }
       crossers_.push_back(std::move(crosser));
     }
   }
@@ -746,12 +907,12 @@ class Generator {
     std::vector<Gap> gaps;
     const double ego_stop_reach =
         spec_.ego.speed_mps * spec_.ego.speed_mps / (2 * kMaxPlannedDecelMps2) + spec_.ego.length_m;
-    const std::size_t n = map_.parking_spaces.size();
+    const std::size_t n = map_->parking_spaces.size();
     for (std::size_t i = 0; i + 1 < n; ++i) {
       for (std::size_t j = i + 1; j < std::min(n, i + 3); ++j) {
         if (!occupied_[i] || !occupied_[j]) continue;
-        const OrientedBox& a = map_.parking_spaces[i];
-        const OrientedBox& b = map_.parking_spaces[j];
+        const OrientedBox& a = map_->parking_spaces[i];
+        const OrientedBox& b = map_->parking_spaces[j];
         if (BoxesOverlap(parked_box_[i], parked_box_[j])) continue;  // One truck on both.
         Gap gap;
         gap.point = (a.center + b.center) * 0.5;
@@ -773,7 +934,7 @@ class Generator {
         const Vec2 probe_back = gap.point - gap.to_road * (0.5 * gap.depth + 1.0);
         if (DistanceToLanes(probe_back) < DistanceToLanes(probe)) gap.to_road = gap.to_road * -1.0;
         double s = 0, lateral = 0;
-        Project(ego_path_, gap.point, &s, &lateral);
+        Project(*ego_path_, gap.point, &s, &lateral);
         const double ahead = s - spec_.ego.start_s;
         if (ahead < std::max(10.0, ego_stop_reach + 2.0) || ahead > 80.0) continue;
         if (std::abs(lateral) > 15.0) continue;
@@ -791,7 +952,7 @@ class Generator {
       bool entered = false;
       for (double t = 0.0; t < 40.0; t += 0.5) {
         const Vec2 p = gap.point + gap.to_road * t;
-        if (!map_.Contains(p)) break;
+        if (!map_->Contains(p)) break;
         if (DistanceToLanes(p) < 0.5 * spec_.layout.lane_width_m) {
           last_on_lane = t;
           entered = true;
@@ -806,8 +967,9 @@ class Generator {
       for (double t = last_on_lane; t < last_on_lane + 8.0; t += 0.25) {
         const Vec2 p = gap.point + gap.to_road * t;
         bool on_walk = false;
-        for (const auto& walk : simple_walks_) {
-          on_walk = on_walk || SquaredPolylineDistance(p, walk) < 0.3 * 0.3;
+        for (std::size_t k = 0; k < simple_walks_.size() && !on_walk; ++k) {
+          on_walk = MayImprove(SquaredBoxDistance(p, simple_walk_bounds_[k]), 0.3 * 0.3) &&
+                    SquaredPolylineDistance(p, simple_walks_[k]) < 0.3 * 0.3;
         }
         if (on_walk) {
           cross_to = t;
@@ -845,7 +1007,7 @@ class Generator {
         }
         std::vector<Vec2> points = {start, corner, gap.point};
         points.insert(points.end(), far_side.begin(), far_side.end());
-        plan.path = ArcLengthPath(Simplify(points));
+        plan.path = std::make_shared<const PathGeometry>(Simplify(points));
       } else {
         // No room behind the row (a parking lot's back-to-back rows): wait in the gap itself
         // and step out 1..4 s into the scene.
@@ -853,7 +1015,7 @@ class Generator {
         const Vec2 start = gap.point - gap.to_road * (0.5 * gap.depth - 0.5);
         std::vector<Vec2> points = {start, gap.point};
         points.insert(points.end(), far_side.begin(), far_side.end());
-        plan.path = ArcLengthPath(Simplify(points));
+        plan.path = std::make_shared<const PathGeometry>(Simplify(points));
       }
       Placed placed;
       if (!WalkIsFree(plan, size, false, &placed)) continue;
@@ -865,17 +1027,17 @@ class Generator {
   // A pedestrian who walks a few metres along the sidewalk to a crosswalk and crosses it.
   void AddCrosswalkCrossing() {
     // Prefer the crosswalk nearest to the ego's route ahead.
-    std::vector<std::size_t> order(map_.crossing_paths.size());
+    std::vector<std::size_t> order(map_->crossing_paths.size());
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-    const Vec2 ahead = ego_path_.PointAt(spec_.ego.start_s + 25.0);
+    const Vec2 ahead = ego_path_->PointAt(spec_.ego.start_s + 25.0);
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-      return PointPolylineDistance(ahead, map_.crossing_paths[a]) <
-             PointPolylineDistance(ahead, map_.crossing_paths[b]);
+      return PointPolylineDistance(ahead, map_->crossing_paths[a]) <
+             PointPolylineDistance(ahead, map_->crossing_paths[b]);
     });
     for (int attempt = 0; attempt < 3; ++attempt) {
       const bool nearest = rng_.Bernoulli(0.6);
       const std::size_t pick = nearest ? order[0] : order[rng_.Index(order.size())];
-      std::vector<Vec2> crossing = Simplify(map_.crossing_paths[pick]);
+      std::vector<Vec2> crossing = Simplify(map_->crossing_paths[pick]);
       if (crossing.size() < 2) continue;
       if (rng_.Bernoulli(0.5)) std::reverse(crossing.begin(), crossing.end());
       // Approach: 3..10 m along the kerb, perpendicular to the crossing direction.
@@ -887,7 +1049,7 @@ class Generator {
       std::vector<Vec2> points = {start};
       points.insert(points.end(), crossing.begin(), crossing.end());
       MotionPlan plan;
-      plan.path = ArcLengthPath(Simplify(points));
+      plan.path = std::make_shared<const PathGeometry>(Simplify(points));
       plan.speed_mps = rng_.Uniform(options_.min_walking_speed_mps, options_.max_walking_speed_mps);
       plan.start_s = 0.0;
       plan.start_time_s = rng_.Uniform(0.0, 2.5);
@@ -903,22 +1065,23 @@ class Generator {
   // meet. Returns false when a pedestrian cannot be yielded to (the vehicle starts too close).
   bool AddYieldStops(MotionPlan* plan, double length, double width) const {
     if (crossers_.empty()) return true;
-    const Aabb path_bounds = PolylineBounds(plan->path.points());
+    const Aabb& path_bounds = plan->path->bounds();
     const double reach = 0.5 * width + 1.2;
     for (const Crosser& crosser : crossers_) {
       if (!path_bounds.Overlaps(crosser.bounds, reach)) continue;
       double t_in = std::numeric_limits<double>::infinity(), t_out = -t_in;
       double s_lo = std::numeric_limits<double>::infinity(), s_hi = -s_lo;
-      for (double t = 0.0; t <= kSceneDurationS + 1e-9; t += 0.2) {
-        const Vec2 p = crosser.plan.path.PointAt(crosser.plan.ArcLengthAt(t));
+      for (const auto& [t, p] : crosser.samples) {
         const double margin = reach + 0.5 * crosser.width_m;
         if (p.x < path_bounds.lo.x - margin || p.x > path_bounds.hi.x + margin ||
             p.y < path_bounds.lo.y - margin || p.y > path_bounds.hi.y + margin) {
           continue;
         }
+        // Farther than the margin from every segment: the lateral test below fails anyway.
+        if (!plan->path->Near(p, margin)) continue;
         double s = 0, lateral = 0;
-        Project(plan->path, p, &s, &lateral);
-        if (s <= 0.0 || s >= plan->path.length()) continue;
+        Project(*plan->path, p, &s, &lateral);
+        if (s <= 0.0 || s >= plan->path->length()) continue;
         if (std::abs(lateral) > reach + 0.5 * crosser.width_m) continue;
         t_in = std::min(t_in, t);
         t_out = std::max(t_out, t);
@@ -980,7 +1143,7 @@ class Generator {
       return true;
     }
     double s = 0, lateral = 0;
-    Project(follower.path, leader.boxes[0].center, &s, &lateral);
+    Project(*follower.path, leader.boxes[0].center, &s, &lateral);
     if (std::abs(lateral) > 0.5 * (follower.width + leader.width) + 0.5) return true;
     const double ahead = s - follower.start_s;
     if (ahead <= 0.0 || ahead > look) return true;
@@ -996,12 +1159,12 @@ class Generator {
                     double start_time_s) {
     MotionPlan plan;
     plan.path = RoutePath(lanes, "generated vehicle");
-    if (plan.path.empty() || start_s < 0 || start_s > plan.path.length() - 1.0) return false;
+    if (plan.path->empty() || start_s < 0 || start_s > plan.path->length() - 1.0) return false;
     plan.start_s = start_s;
     plan.speed_mps = speed;
     plan.start_time_s = start_time_s;
     plan.stops = std::move(stops);
-    if (!map_.Contains(plan.path.PointAt(start_s))) return false;
+    if (!map_->Contains(plan.path->PointAt(start_s))) return false;
     if (!AddYieldStops(&plan, length, width)) return false;
     Placed placed;
     placed.kind = Placed::Kind::kVehicle;
@@ -1060,14 +1223,14 @@ class Generator {
       const std::size_t first = from_entry ? entry_lanes_[rng_.Index(entry_lanes_.size())]
                                            : drivable_lanes_[rng_.Index(drivable_lanes_.size())];
       std::vector<std::string> lanes = RandomRoute(first, 1e9, false);
-      const ArcLengthPath route_path = RoutePath(lanes, "generated vehicle");
-      const double branch_s = BranchS(route_path, lanes);
-      const double first_length = branch_s > 0 ? branch_s : route_path.length();
+      const PathPtr route_path = RoutePath(lanes, "generated vehicle");
+      const double branch_s = BranchS(*route_path, lanes);
+      const double first_length = branch_s > 0 ? branch_s : route_path->length();
       const bool truck = rng_.Bernoulli(options_.moving_truck_probability);
       const double length = truck ? rng_.Uniform(7.5, 11.0) : rng_.Uniform(4.2, 5.0);
       const double width = truck ? rng_.Uniform(2.3, 2.55) : rng_.Uniform(1.75, 1.95);
-      double speed = map_.lanes[first].speed_limit_mps > 0
-                         ? map_.lanes[first].speed_limit_mps * rng_.Uniform(0.6, 1.0)
+      double speed = map_->lanes[first].speed_limit_mps > 0
+                         ? map_->lanes[first].speed_limit_mps * rng_.Uniform(0.6, 1.0)
                          : rng_.Uniform(5.0, 10.0);
       // Start near the ego so that the scene is dense where it matters: on the first lane,
       // 5..50 m before its end (junction) or anywhere on a single-lane route.
@@ -1085,7 +1248,7 @@ class Generator {
       const double wait_s = rng_.Uniform(1.5, 4.5);
       if (stop_at_line) {
         StopSpec stop;
-        stop.at_s = StopLineS(route_path, branch_s) - 0.5 * length;
+        stop.at_s = StopLineS(*route_path, branch_s) - 0.5 * length;
         stop.duration_s = wait_s;
         // Approach slowly (4..7 m/s) and arrive at the line within the scene: start 2..15 m
         // beyond the braking distance before it, or (one in four) already waiting at it.
@@ -1134,14 +1297,14 @@ class Generator {
     const int target = rng_.Int(options_.min_cyclists, options_.max_cyclists);
     std::vector<std::size_t> kerb;
     for (std::size_t i : entry_lanes_) {
-      if (IsKerbLane(map_.lanes[i].name)) kerb.push_back(i);
+      if (IsKerbLane(map_->lanes[i].name)) kerb.push_back(i);
     }
     if (kerb.empty()) kerb = entry_lanes_;
     int added = 0;
     for (int attempt = 0; attempt < 4 * target && added < target; ++attempt) {
       const std::size_t first = kerb[rng_.Index(kerb.size())];
       const std::vector<std::string> lanes = RandomRoute(first, 1e9, true);
-      const double first_length = PolylineLength(map_.lanes[first].points);
+      const double first_length = lane_length_[first];
       const double length = rng_.Uniform(1.6, 1.9);
       const double width = rng_.Uniform(0.6, 0.8);
       const double speed = rng_.Uniform(3.5, 6.5);
@@ -1156,14 +1319,15 @@ class Generator {
 
   // --- Sidewalk pedestrians --------------------------------------------------------------------
   void AddSidewalkPedestrians() {
-    if (map_.sidewalk_paths.empty()) return;
+    if (map_->sidewalk_paths.empty()) return;
     const int target = rng_.Int(options_.min_pedestrians, options_.max_pedestrians);
     // Sidewalk stretches within 45 m of the ego now.
     std::vector<std::pair<std::size_t, double>> spots;  // (path, arc length)
-    std::vector<ArcLengthPath> paths;
-    for (std::size_t i = 0; i < map_.sidewalk_paths.size(); ++i) {
-      paths.emplace_back(Simplify(map_.sidewalk_paths[i]));
-      const ArcLengthPath& path = paths.back();
+    std::vector<PathPtr> paths;
+    std::vector<PathPtr> reversed_paths(map_->sidewalk_paths.size());  // Built when first used.
+    for (std::size_t i = 0; i < map_->sidewalk_paths.size(); ++i) {
+      paths.push_back(std::make_shared<const PathGeometry>(Simplify(map_->sidewalk_paths[i])));
+      const PathGeometry& path = *paths.back();
       if (path.empty()) continue;
       for (double s = 0.0; s <= path.length(); s += 4.0) {
         if (Distance(path.PointAt(s), ego_now_) < 45.0) spots.emplace_back(i, s);
@@ -1173,16 +1337,20 @@ class Generator {
     int added = 0;
     for (int attempt = 0; attempt < 3 * target && added < target; ++attempt) {
       const auto& spot = spots[rng_.Index(spots.size())];
-      const ArcLengthPath& path = paths[spot.first];
+      const PathGeometry& path = *paths[spot.first];
       const double size = PedestrianSize();
       MotionPlan plan;
       const bool forward = rng_.Bernoulli(0.5);
       if (forward) {
-        plan.path = path;
+        plan.path = paths[spot.first];
       } else {
-        std::vector<Vec2> reversed = path.points();
-        std::reverse(reversed.begin(), reversed.end());
-        plan.path = ArcLengthPath(std::move(reversed));
+        PathPtr& reversed_path = reversed_paths[spot.first];
+        if (!reversed_path) {
+          std::vector<Vec2> reversed = path.points();
+          std::reverse(reversed.begin(), reversed.end());
+          reversed_path = std::make_shared<const PathGeometry>(std::move(reversed));
+        }
+        plan.path = reversed_path;
       }
       const double s0 = std::clamp(spot.second + rng_.Uniform(-2.0, 2.0), 0.5,
                                    std::max(0.5, path.length() - 0.5));
@@ -1201,13 +1369,21 @@ class Generator {
   const std::uint64_t seed_;
   Random rng_;
   ScenarioSpec spec_;
-  RoadMap map_;
+  std::shared_ptr<const RoadMap> map_;  // Shared with CompileScenario via SharedRoadMap.
   std::vector<bool> has_predecessor_;
-  std::vector<std::size_t> entry_lanes_;         // Lanes no other lane leads into.
-  std::vector<std::size_t> drivable_lanes_;      // Lanes with at least two points.
-  std::vector<std::vector<Vec2>> simple_lanes_;  // Lane centrelines, Simplify()'d.
-  std::vector<std::vector<Vec2>> simple_walks_;  // Sidewalk walking lines, Simplify()'d.
-  ArcLengthPath ego_path_;
+  std::vector<std::size_t> entry_lanes_;     // Lanes no other lane leads into.
+  std::vector<std::size_t> drivable_lanes_;  // Lanes with at least two points.
+  static constexpr std::size_t kNoLane = static_cast<std::size_t>(-1);
+  std::vector<std::vector<std::size_t>> successors_;  // Per lane: index of each successor name
+                                                      // (kNoLane for an unknown name).
+  std::vector<double> lane_length_;                   // Per lane: centreline length [m].
+  std::vector<std::vector<Vec2>> simple_lanes_;       // Lane centrelines, Simplify()'d.
+  std::vector<Aabb> simple_lane_bounds_;              // Bounding box of each simple lane.
+  std::vector<std::vector<Vec2>> simple_walks_;       // Sidewalk walking lines, Simplify()'d.
+  std::vector<Aabb> simple_walk_bounds_;              // Bounding box of each simple walk.
+  PathPtr ego_path_;
+  // Routes built so far, by lane sequence.
+  std::vector<std::pair<std::vector<std::string>, PathPtr>> route_cache_;
   MotionPlan ego_plan_;
   Vec2 ego_now_;
   std::size_t ego_index_ = 0;

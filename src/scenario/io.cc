@@ -806,12 +806,27 @@ SceneData ReadScene(const Value& root, SceneMarks* marks) {
   }
   if (auto* x = m.Find("goal")) {
     marks->goal = x->mark;
-    const MapReader g(*x, {"position", "tolerance_m", "desired_speed_mps", "route"});
+    const MapReader g(
+        *x, {"position", "tolerance_m", "desired_speed_mps", "route", "regions",
+             "has_position_goal", "time_window_s", "orientation_range_rad", "speed_range_mps"});
     PlanningGoal goal;
     goal.position = AsVec2(g.Require("position"));
     if (auto* s = g.Find("tolerance_m")) goal.tolerance_m = Positive(*s);
     if (auto* s = g.Find("desired_speed_mps")) goal.desired_speed_mps = NonNegative(*s);
     if (auto* s = g.Find("route")) goal.route = AsPoints(*s);
+    if (auto* s = g.Find("regions"))
+      for (const Value& region : Items(*s)) goal.regions.push_back(AsPoints(region));
+    if (auto* s = g.Find("has_position_goal")) goal.has_position_goal = AsBool(*s);
+    // Ranges are [start, end] pairs; Scene::Validate checks start <= end.
+    const auto range = [&](const char* key) -> std::optional<std::pair<double, double>> {
+      const Value* s = g.Find(key);
+      if (!s) return std::nullopt;
+      const Vec2 v = AsVec2(*s);
+      return std::make_pair(v.x, v.y);
+    };
+    goal.time_window_s = range("time_window_s");
+    goal.orientation_range_rad = range("orientation_range_rad");
+    goal.speed_range_mps = range("speed_range_mps");
     d.goal = goal;
   }
   if (auto* x = m.Find("tracks_to_predict")) {
@@ -1177,6 +1192,27 @@ std::string SceneToYaml(const Scene& scene) {
     out << "    tolerance_m: " << Num(g.tolerance_m, "goal.tolerance_m") << "\n";
     out << "    desired_speed_mps: " << Num(g.desired_speed_mps, "goal.desired_speed_mps") << "\n";
     WritePoints(out, "    ", "route", g.route, "goal.route");
+    // The refinements are written only when set, so point goals read as before.
+    if (!g.regions.empty()) {
+      out << "    regions:\n";
+      for (std::size_t r = 0; r < g.regions.size(); ++r) {
+        const std::string field = "goal.regions[" + std::to_string(r) + "]";
+        out << "      - [";
+        for (std::size_t p = 0; p < g.regions[r].size(); ++p)
+          out << (p ? ", " : "") << Point(g.regions[r][p], field + "[" + std::to_string(p) + "]");
+        out << "]\n";
+      }
+    }
+    if (!g.has_position_goal) out << "    has_position_goal: false\n";
+    const auto range = [&](const char* key, const std::optional<std::pair<double, double>>& r) {
+      if (!r) return;
+      const std::string field = std::string("goal.") + key;
+      out << "    " << key << ": [" << Num(r->first, field + "[0]") << ", "
+          << Num(r->second, field + "[1]") << "]\n";
+    };
+    range("time_window_s", g.time_window_s);
+    range("orientation_range_rad", g.orientation_range_rad);
+    range("speed_range_mps", g.speed_range_mps);
   }
   if (!d.tracks_to_predict.empty()) {
     out << "  tracks_to_predict: [";

@@ -91,7 +91,9 @@ bool MapFeature::operator==(const MapFeature& o) const {
 }
 bool PlanningGoal::operator==(const PlanningGoal& o) const {
   return position == o.position && tolerance_m == o.tolerance_m &&
-         desired_speed_mps == o.desired_speed_mps && route == o.route;
+         desired_speed_mps == o.desired_speed_mps && route == o.route && regions == o.regions &&
+         has_position_goal == o.has_position_goal && time_window_s == o.time_window_s &&
+         orientation_range_rad == o.orientation_range_rad && speed_range_mps == o.speed_range_mps;
 }
 bool SceneData::operator==(const SceneData& o) const {
   return scenario_id == o.scenario_id && timestamps_s == o.timestamps_s &&
@@ -176,9 +178,8 @@ void Scene::Validate(const SceneData& d) {
     const int type = static_cast<int>(m.type);
     if (type < 1 || type > 10)
       Fail(where_of() + ": unknown map feature type " + std::to_string(type));
-    const std::size_t need = m.type == MapFeatureType::kStopSign ? 1
-                             : IsPolygonType(m.type)             ? 3
-                                                                 : 2;
+    // Polylines may be a single point: real maps (WOMD) hold one-point lanes and road lines.
+    const std::size_t need = IsPolygonType(m.type) ? 3 : 1;
     if (m.points.size() < need)
       Fail(where_of() + ": " + MapFeatureTypeName(m.type) + " has " +
            std::to_string(m.points.size()) + " points, needs at least " + std::to_string(need));
@@ -206,6 +207,28 @@ void Scene::Validate(const SceneData& d) {
       CheckFinite(d.goal->route[p].x, scene + " goal route point " + std::to_string(p), "x");
       CheckFinite(d.goal->route[p].y, scene + " goal route point " + std::to_string(p), "y");
     }
+    for (std::size_t r = 0; r < d.goal->regions.size(); ++r) {
+      const std::vector<Vec2>& region = d.goal->regions[r];
+      const std::string where = scene + " goal region " + std::to_string(r);
+      if (region.size() < 3)
+        Fail(where + ": has " + std::to_string(region.size()) + " points, needs at least 3");
+      for (std::size_t p = 0; p < region.size(); ++p) {
+        CheckFinite(region[p].x, where + " point " + std::to_string(p), "x");
+        CheckFinite(region[p].y, where + " point " + std::to_string(p), "y");
+      }
+    }
+    const auto check_range = [&](const std::optional<std::pair<double, double>>& range,
+                                 const char* field) {
+      if (!range) return;
+      CheckFinite(range->first, scene + " goal", field);
+      CheckFinite(range->second, scene + " goal", field);
+      if (range->first > range->second)
+        Fail(scene + " goal: " + field + " [" + Num(range->first) + ", " + Num(range->second) +
+             "] has start > end");
+    };
+    check_range(d.goal->time_window_s, "time_window_s");
+    check_range(d.goal->orientation_range_rad, "orientation_range_rad");
+    check_range(d.goal->speed_range_mps, "speed_range_mps");
   }
   for (int index : d.tracks_to_predict)
     if (index < 0 || index >= static_cast<int>(d.tracks.size()))

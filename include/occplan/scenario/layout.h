@@ -57,4 +57,12 @@ std::vector<Vec2> ResolveRoute(const RoadMap& map, const RouteSpec& route,
 /// at track index 0. Deterministic. Throws InvalidScenarioError naming the agent and field.
 Scene CompileScenario(const ScenarioSpec& spec);
 
+/// Opt-in allocator tuning for programs that build many scenes in a row (benchmarks, data
+/// pipelines): with glibc, keeps up to 32 MiB of freed heap in the process instead of returning
+/// it to the kernel after every scene (mallopt M_TRIM_THRESHOLD), which roughly doubles the
+/// generator's throughput on junction layouts (docs/benchmarks.md). Process-wide; does nothing
+/// and returns false when MALLOC_TRIM_THRESHOLD_, MALLOC_TOP_PAD_ or GLIBC_TUNABLES is set or
+/// the C library is not glibc. Returns true when the setting was applied.
+bool TuneAllocatorForSceneGeneration();
+
 }  // namespace occplan

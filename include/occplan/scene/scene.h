@@ -14,6 +14,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "occplan/scene/geometry.h"
@@ -76,7 +77,9 @@ bool IsPolygonType(MapFeatureType type);
 struct MapFeature {
   std::int64_t id = 0;                      ///< Unique among the scene's map features.
   MapFeatureType type = MapFeatureType::kLaneCenter;
-  std::vector<Vec2> points;                 ///< Vertices [m], scene frame.
+  /// Vertices [m], scene frame: at least 3 for polygon types, at least 1 otherwise (real maps
+  /// hold one-point lanes and lines, so consumers must not assume a polyline has a segment).
+  std::vector<Vec2> points;
   double speed_limit_mps = 0.0;             ///< Lanes only: speed limit [m/s]; 0 = unknown.
 
   bool operator==(const MapFeature& o) const;
@@ -88,6 +91,26 @@ struct PlanningGoal {
   double tolerance_m = 2.0;         ///< Reached when the ego centre is within this distance [m].
   double desired_speed_mps = 8.0;   ///< Cruise speed the ego aims for [m/s].
   std::vector<Vec2> route;          ///< Reference path from start to goal [m]; may be empty.
+
+  // Optional refinements (CommonRoad goal regions). The defaults leave a point goal unchanged.
+
+  /// Goal regions [m], scene frame: simple polygons (the last vertex joins the first), at least
+  /// three vertices each. When non-empty the goal is reached with the ego centre inside any of
+  /// them; `position` is then their centroid and `tolerance_m` the radius of the disc about it
+  /// that encloses every vertex. Empty: the goal is the disc (position, tolerance_m).
+  std::vector<std::vector<Vec2>> regions;
+  /// False for a goal that constrains no position (a CommonRoad goal with a time window only):
+  /// every place reaches it, and `position`/`tolerance_m` are informative only (the ego's start
+  /// and the default tolerance), not a target.
+  bool has_position_goal = true;
+  /// Closed window [start, end] of scene time [s] (the clock of SceneData::timestamps_s) in
+  /// which the goal must be reached; start <= end. Absent: any time.
+  std::optional<std::pair<double, double>> time_window_s;
+  /// Closed range [start, end] of ego headings [rad], CCW from +x, start <= end; the bounds are
+  /// as given by the source (not wrapped, so a range may extend beyond pi). Absent: any heading.
+  std::optional<std::pair<double, double>> orientation_range_rad;
+  /// Closed range [start, end] of ego speeds [m/s], start <= end. Absent: any speed.
+  std::optional<std::pair<double, double>> speed_range_mps;
 
   bool operator==(const PlanningGoal& o) const;
 };
@@ -122,7 +145,8 @@ class Scene {
   /// Checks every rule of the scene model; throws InvalidSceneError naming what is wrong:
   /// non-empty id-unique tracks with one state per timestamp, finite values, positive box
   /// sizes on valid states, strictly increasing time, indices in range, the ego valid at the
-  /// current step, map features with finite points and enough of them for their type.
+  /// current step, map features with finite points and enough of them for their type, goal
+  /// regions of three or more finite points and goal ranges finite with start <= end.
   static void Validate(const SceneData& data);
 
   const SceneData& data() const { return *data_; }

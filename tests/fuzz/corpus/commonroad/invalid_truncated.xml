@@ -1,0 +1,22 @@
+<?xml version="1.0"?>
+<commonRoad commonRoadVersion="2020a" benchmarkID="ZAM_Fuzz-1_1_T-1" timeStepSize="0.1">
+  <lanelet id="1">
+    <leftBound><point><x>0</x><y>2</y></point><point><x>40</x><y>2</y></point></leftBound>
+    <rightBound><point><x>0</x><y>-2</y></point><point><x>40</x><y>-2</y></point></rightBound>
+    <laneletType>urban</laneletType>
+  </lanelet>
+  <dynamicObstacle id="7">
+    <type>car</type>
+    <shape><rectangle><length>4.5</length><width>1.8</width></rectangle></shape>
+    <initialState>
+      <position><point><x>10</x><y>0</y></point></position>
+      <orientation><exact>0</exact></orientation>
+      <time><exact>0</exact></time>
+      <velocity><exact>5</exact></velocity>
+    </initialState>
+    <trajectory>
+      <state>
+        <position><point><x>10.5</x><y>0</y></point></position>
+        <orientation><exact>0</exact></orientation>
+        <time><exact>1</exact></time>
+        <velocity><exact
