@@ -82,6 +82,11 @@ if(OCCPLAN_WOMD_PROTOS)
   endforeach()
 endif()
 occplan_add_module(commonroad DEPENDS occplan_scene PRIVATE_DEPENDS pugixml::pugixml)
+# Learned predictors (LibTorch) and their trainer.
+occplan_add_module(model DEPENDS occplan_scene occplan_perception ${TORCH_LIBRARIES}
+                   PRIVATE_DEPENDS yaml-cpp)
+occplan_add_module(train DEPENDS occplan_model occplan_matching occplan_scenario occplan_womd
+                   PRIVATE_DEPENDS yaml-cpp)
 
 # The umbrella target users link: occplan::occplan.
 add_library(occplan INTERFACE)

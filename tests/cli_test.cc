@@ -26,7 +26,7 @@ void ExpectOneLineError(const testing::CliResult& r, const std::string& fragment
 TEST(CliTest, HelpOnEveryCommand) {
   for (const auto& args : std::vector<std::vector<std::string>>{
            {"--help"}, {"run", "--help"}, {"scene", "--help"}, {"scene", "generate", "--help"},
-           {"scene", "info", "--help"}, {"scene", "render", "--help"}}) {
+           {"scene", "info", "--help"}, {"scene", "render", "--help"}, {"scene", "convert", "--help"}}) {
     const auto r = RunCli(args);
     EXPECT_EQ(r.exit_code, 0) << args.back();
     EXPECT_THAT(r.out, HasSubstr("Usage")) << args.front();
@@ -121,6 +121,67 @@ TEST(CliTest, BadInputsGiveOneLineErrors) {
   EXPECT_LT(r.exit_code, 128);
   const auto unknown = RunCli({"fly"});
   EXPECT_NE(unknown.exit_code, 0);
+}
+
+TEST(CliTest, ReadsWomdAndCommonRoadByExtension) {
+  OCCPLAN_REQUIRE_SHARED();
+  const std::string data = testing::SharedDir() + "/data";
+  auto r = RunCli({"scene", "info", data + "/womd/motion_data_one_scenario.tfrecord", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["scenario_id"], "637f20cafde22ff8");
+  EXPECT_EQ(j["num_tracks"], 83);
+  EXPECT_EQ(j["sdc_index"], 82);
+  EXPECT_EQ(j["tracks_by_type"]["pedestrian"], 10);
+  EXPECT_EQ(j["map_features_by_type"]["lane"], 199);
+
+  r = RunCli({"scene", "info", data + "/commonroad/USA_US101-4_1_T-1.xml", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["num_tracks"], 23);  // 22 cars plus the ego made from the planning problem
+  EXPECT_EQ(j["tracks_by_type"]["vehicle"], 23);
+
+  // Every real sample renders (PNG and SVG).
+  const std::string dir = testing::TempDir();
+  for (const char* file :
+       {"womd/motion_data_one_scenario.tfrecord", "womd/womd_scenario_input.tfrecord",
+        "commonroad/FRA_Anglet-1_1_T-1.xml", "commonroad/USA_Peach-4_8_T-1.xml",
+        "commonroad/USA_US101-4_1_T-1.xml"}) {
+    for (const char* ext : {".png", ".svg"}) {
+      const std::string out = dir + "/" + fs::path(file).stem().string() + ext;
+      r = RunCli({"scene", "render", data + "/" + file, "--out", out});
+      ASSERT_EQ(r.exit_code, 0) << file << ": " << r.err;
+      EXPECT_GT(fs::file_size(out), 1000u) << out;
+    }
+  }
+
+  ExpectOneLineError(
+      RunCli({"scene", "info", data + "/womd/womd_scenario_input.tfrecord", "--record", "1"}),
+      "record index 1 is out of range");
+}
+
+TEST(CliTest, ConvertRoundTripsThroughExplicitYamlAndTfRecord) {
+  const std::string dir = testing::TempDir();
+  const std::string input = "generated:intersection:21";
+  auto r = RunCli({"scene", "convert", input, "--out", dir + "/scene.yaml"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto original = RunCli({"scene", "info", input, "--json"});
+  const auto reloaded = RunCli({"scene", "info", dir + "/scene.yaml", "--json"});
+  ASSERT_EQ(reloaded.exit_code, 0) << reloaded.err;
+  EXPECT_EQ(nlohmann::json::parse(reloaded.out), nlohmann::json::parse(original.out))
+      << "the explicit YAML form is exact";
+
+  r = RunCli({"scene", "convert", dir + "/scene.yaml", "--out", dir + "/scene.tfrecord"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto womd = RunCli({"scene", "info", dir + "/scene.tfrecord", "--global-frame", "--json"});
+  ASSERT_EQ(womd.exit_code, 0) << womd.err;
+  const auto j = nlohmann::json::parse(womd.out);
+  EXPECT_EQ(j["num_tracks"], nlohmann::json::parse(original.out)["num_tracks"]);
+  EXPECT_EQ(j["scenario_id"], "gen-intersection-21");
+
+  ExpectOneLineError(RunCli({"scene", "convert", input, "--out", dir + "/scene.json"}),
+                     "unsupported output extension '.json'");
+  EXPECT_FALSE(fs::exists(dir + "/scene.json"));
 }
 
 }  // namespace
