@@ -156,7 +156,9 @@ TEST(DependenciesTest, TorchMultipliesOnOpenBlas) {
       blas = line.substr(line.find('/'));
   }
   std::printf("BLAS loaded by LibTorch: %s\n", blas.empty() ? "(none mapped)" : blas.c_str());
-  if (!blas.empty()) EXPECT_NE(blas.find("openblas"), std::string::npos) << blas;
+  if (!blas.empty()) {
+    EXPECT_NE(blas.find("openblas"), std::string::npos) << blas;
+  }
 }
 
 TEST(DependenciesTest, ProtobufYamlXmlCairoSpdlog) {
