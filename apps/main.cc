@@ -1,7 +1,7 @@
 // occplan: the command-line tool. Every command prints --help; every error is one line on
 // stderr and a non-zero exit.
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -17,6 +17,7 @@
 #include "occplan/scenario/layout.h"
 #include "occplan/scene/atomic_file.h"
 #include "occplan/womd/convert.h"
+#include "occplan/womd/tfrecord.h"
 #include "scene_input.h"
 
 namespace occplan::cli {
@@ -54,10 +55,13 @@ struct InputFlags {
         ->check(CLI::NonNegativeNumber);
     app->add_flag("--global-frame", options.global_frame,
                   "WOMD: keep the file's global frame (default: ego-centred at the current step)");
+    app->add_flag("--skip-bad", options.skip_bad,
+                  "WOMD: skip damaged records instead of failing (the count is reported)");
   }
 };
 
-nlohmann::json SceneInfoJson(const Scene& scene, const Observation& obs, const ObserveFlags& flags) {
+nlohmann::json SceneInfoJson(const Scene& scene, const Observation& obs,
+                             const ObserveFlags& flags) {
   std::map<std::string, int> tracks_by_type, features_by_type;
   for (const char* name : {"vehicle", "pedestrian", "cyclist", "other"}) tracks_by_type[name] = 0;
   for (const Track& t : scene.tracks()) ++tracks_by_type[AgentTypeName(t.type)];
@@ -121,7 +125,8 @@ void CheckOutputExtension(const std::string& path, std::initializer_list<const c
     if (ext == a) return;
     list += std::string(list.empty() ? "" : ", ") + a;
   }
-  throw std::runtime_error(path + ": unsupported output extension '" + ext + "' (use " + list + ")");
+  throw std::runtime_error(path + ": unsupported output extension '" + ext + "' (use " + list +
+                           ")");
 }
 
 void RenderScene(const Scene& scene, const Observation& obs, const std::string& path) {
@@ -135,34 +140,43 @@ constexpr const char* kInputHelp =
     "Scene: FILE.yaml, FILE.tfrecord (WOMD), FILE.xml (CommonRoad) or generated:LAYOUT:SEED";
 
 int Main(int argc, char** argv) {
-  CLI::App app{"occplan: occlusion-aware motion planning with non-redundant hidden-agent prediction"};
+  CLI::App app{
+      "occplan: occlusion-aware motion planning with non-redundant hidden-agent prediction"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "occplan 0.1.0");
 
   // occplan run: the main job on the built-in default.
   CLI::App* run = app.add_subcommand(
-      "run", "The main job: generate a scene, ray-cast it from the ego, write its picture and info");
+      "run",
+      "The main job: generate a scene, ray-cast it from the ego, write its picture and info");
   std::string run_layout = "random", run_out = "out";
   std::uint64_t run_scene_seed = 1;
   ObserveFlags run_flags;
-  run->add_option("--layout", run_layout, "straight, t-junction, intersection, parking-lot or random")
+  run->add_option("--layout", run_layout,
+                  "straight, t-junction, intersection, parking-lot or random")
       ->capture_default_str();
-  run->add_option("--scene-seed", run_scene_seed, "Seed of the generated scene")->capture_default_str();
+  run->add_option("--scene-seed", run_scene_seed, "Seed of the generated scene")
+      ->capture_default_str();
   run_flags.AddTo(run);
   run->add_option("--out", run_out, "Output directory")->capture_default_str();
 
   CLI::App* scene_cmd = app.add_subcommand("scene", "Generate, inspect and draw scenes");
   scene_cmd->require_subcommand(1);
 
-  CLI::App* generate = scene_cmd->add_subcommand("generate", "Write a generated scene as a scenario file");
+  CLI::App* generate =
+      scene_cmd->add_subcommand("generate", "Write a generated scene as a scenario file");
   std::string gen_layout = "random", gen_out;
   std::uint64_t gen_seed = 0;
-  generate->add_option("--layout", gen_layout, "straight, t-junction, intersection, parking-lot or random")
+  generate
+      ->add_option("--layout", gen_layout,
+                   "straight, t-junction, intersection, parking-lot or random")
       ->capture_default_str();
-  generate->add_option("--seed", gen_seed, "Generator seed (same seed, same scene)")->capture_default_str();
+  generate->add_option("--seed", gen_seed, "Generator seed (same seed, same scene)")
+      ->capture_default_str();
   generate->add_option("--out", gen_out, "Output scenario file (.yaml)")->required();
 
-  CLI::App* info = scene_cmd->add_subcommand("info", "Summarise a scene and what the ego sees of it");
+  CLI::App* info =
+      scene_cmd->add_subcommand("info", "Summarise a scene and what the ego sees of it");
   std::string info_input;
   bool info_json = false;
   ObserveFlags info_flags;
@@ -188,6 +202,9 @@ int Main(int argc, char** argv) {
   convert->add_option("INPUT", convert_input, kInputHelp)->required();
   convert_input_flags.AddTo(convert);
   convert->add_option("--out", convert_out, "Output file (.yaml or .tfrecord)")->required();
+  bool convert_all = false;
+  convert->add_flag("--all-records", convert_all,
+                    "WOMD input to .tfrecord output: convert every record (streamed), not one");
 
   try {
     app.parse(argc, argv);
@@ -219,7 +236,8 @@ int Main(int argc, char** argv) {
     const ScenarioSpec spec = GenerateScenarioSpec(gen, gen_seed);
     CompileScenario(spec);  // a spec that does not compile is never written
     SaveScenarioSpecYaml(spec, gen_out);
-    std::printf("wrote %s (%s, %zu agents)\n", gen_out.c_str(), spec.name.c_str(), spec.agents.size() + 1);
+    std::printf("wrote %s (%s, %zu agents)\n", gen_out.c_str(), spec.name.c_str(),
+                spec.agents.size() + 1);
     return 0;
   }
   if (*info) {
@@ -244,6 +262,25 @@ int Main(int argc, char** argv) {
   }
   if (*convert) {
     CheckOutputExtension(convert_out, {".yaml", ".yml", ".tfrecord"});
+    if (convert_all) {
+      if (!IsWomdInput(convert_input) || LowerExtension(convert_out) != ".tfrecord")
+        throw std::runtime_error("--all-records needs a WOMD input and a .tfrecord output");
+      TfRecordWriter writer(convert_out);
+      WomdConvertOptions womd;
+      womd.frame = convert_input_flags.options.global_frame
+                       ? WomdConvertOptions::Frame::kGlobal
+                       : WomdConvertOptions::Frame::kEgoCentred;
+      std::int64_t index = 0;
+      ForEachWomdScene(convert_input, convert_input_flags.options, [&](const std::string& record) {
+        const Scene scene =
+            ScenarioToScene(record, womd, convert_input + " record " + std::to_string(index++));
+        writer.Write(SceneToScenario(scene));
+      });
+      writer.Close();
+      std::printf("wrote %s (%lld scenes)\n", convert_out.c_str(),
+                  static_cast<long long>(writer.records_written()));
+      return 0;
+    }
     const Scene scene = LoadSceneInput(convert_input, convert_input_flags.options);
     if (LowerExtension(convert_out) == ".tfrecord")
       SaveWomdScenes({scene}, convert_out);

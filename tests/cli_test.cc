@@ -184,5 +184,39 @@ TEST(CliTest, ConvertRoundTripsThroughExplicitYamlAndTfRecord) {
   EXPECT_FALSE(fs::exists(dir + "/scene.json"));
 }
 
+TEST(CliTest, SkipBadStepsOverDamagedShardsAndReportsTheCount) {
+  const std::string dir = testing::TempDir();
+  std::string records[3];
+  for (int i = 0; i < 3; ++i) {
+    const std::string path = dir + "/one" + std::to_string(i) + ".tfrecord";
+    const auto r = RunCli({"scene", "convert", "generated:straight:" + std::to_string(30 + i),
+                           "--out", path});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    records[i] = testing::ReadFile(path);
+  }
+  fs::create_directories(dir + "/shards");
+  // a: two intact records; b: one intact record, then one cut in half; c: one intact record.
+  testing::WriteFile(dir + "/shards/a.tfrecord", records[0] + records[1]);
+  testing::WriteFile(dir + "/shards/b.tfrecord",
+                     records[2] + records[0].substr(0, records[0].size() / 2));
+  testing::WriteFile(dir + "/shards/c.tfrecord", records[1]);
+  const std::string glob = dir + "/shards/*.tfrecord";
+
+  auto r = RunCli({"scene", "info", glob, "--record", "3", "--json"});
+  ExpectOneLineError(r, "b.tfrecord");
+  r = RunCli({"scene", "info", glob, "--record", "3", "--skip-bad", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["scenario_id"], "gen-straight-31");  // c's record
+  EXPECT_THAT(r.err, HasSubstr("skipped 1 damaged record"));
+
+  r = RunCli({"scene", "convert", glob, "--skip-bad", "--all-records", "--out",
+              dir + "/all.tfrecord"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("(4 scenes)"));
+  r = RunCli({"scene", "info", dir + "/all.tfrecord", "--record", "2", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["scenario_id"], "gen-straight-32");
+}
+
 }  // namespace
 }  // namespace occplan
