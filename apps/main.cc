@@ -19,6 +19,7 @@
 #include "occplan/womd/convert.h"
 #include "occplan/womd/tfrecord.h"
 #include "scene_input.h"
+#include "train_command.h"
 
 namespace occplan::cli {
 namespace {
@@ -206,12 +207,16 @@ int Main(int argc, char** argv) {
   convert->add_flag("--all-records", convert_all,
                     "WOMD input to .tfrecord output: convert every record (streamed), not one");
 
+  std::function<int()> train_handler;
+  AddTrainCommand(app, &train_handler);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
 
+  if (train_handler) return train_handler();
   if (*run) {
     const ObservationOptions options = run_flags.ToOptions();
     GeneratorOptions gen;
