@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <limits>
 
+#include "occplan/scene/allocator.h"
 #include "occplan/scene/atomic_file.h"
 #include "occplan/scene/geometry.h"
 #include "test_utils.h"
@@ -201,6 +202,18 @@ TEST(AtomicFileTest, WritesReplacesAndFailsCleanly) {
     ++files;
   }
   EXPECT_EQ(files, 1);  // no temporary left behind
+}
+
+TEST(AllocatorTest, UserSettingsWinAndRepeatedCallsAreHarmless) {
+#if defined(__GLIBC__)
+  ::setenv("MALLOC_TOP_PAD_", "0", 1);
+  EXPECT_FALSE(RetainFreedHeap(32u << 20));
+  ::unsetenv("MALLOC_TOP_PAD_");
+  EXPECT_TRUE(RetainFreedHeap(32u << 20, 1u << 20));
+  EXPECT_TRUE(RetainFreedHeap(1u << 20));  // lower: kept as it was, still a success
+#else
+  EXPECT_FALSE(RetainFreedHeap(32u << 20));
+#endif
 }
 
 }  // namespace

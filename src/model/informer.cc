@@ -1,9 +1,7 @@
 // The MatchInformer / SceneInformer network (see include/occplan/model/informer.h).
 #include "occplan/model/informer.h"
 
-#if defined(__GLIBC__)
-#include <malloc.h>
-#endif
+#include "occplan/scene/allocator.h"
 
 #include <cstdlib>
 #include <limits>
@@ -290,20 +288,9 @@ std::int64_t CountParameters(const torch::nn::Module& module) {
 }
 
 bool TuneAllocatorForModel() {
-#if defined(__GLIBC__)
-  if (std::getenv("MALLOC_MMAP_THRESHOLD_") != nullptr ||
-      std::getenv("MALLOC_TRIM_THRESHOLD_") != nullptr ||
-      std::getenv("GLIBC_TUNABLES") != nullptr) {
-    return false;
-  }
-  constexpr int kMmapThresholdBytes = 32 << 20;  // glibc's upper limit on 64-bit systems
-  constexpr int kRetainedHeapBytes = 1 << 30;
-  const bool mmap_ok = mallopt(M_MMAP_THRESHOLD, kMmapThresholdBytes) == 1;
-  const bool trim_ok = mallopt(M_TRIM_THRESHOLD, kRetainedHeapBytes) == 1;
-  return mmap_ok && trim_ok;
-#else
-  return false;
-#endif
+  // Attention buffers of several MB per pass: serve them from the heap (mmap threshold at glibc's
+  // 64-bit maximum) and keep them there between passes.
+  return RetainFreedHeap(std::size_t{1} << 30, std::size_t{32} << 20);
 }
 
 }  // namespace occplan::model

@@ -11,10 +11,10 @@
 #include <vector>
 
 #include "occplan/scenario/layout.h"
+#include "occplan/scene/allocator.h"
 #include "road_map_cache.h"
 
 #if defined(__GLIBC__)
-#include <malloc.h>
 #endif
 
 namespace occplan {
@@ -715,15 +715,7 @@ bool TuneAllocatorForSceneGeneration() {
   // scene. Asking glibc to keep up to 32 MiB of freed heap removes those faults. It changes a
   // process-wide setting, so the library never does it on its own: callers that generate many
   // scenes (benchmarks, data pipelines) opt in. The user's own glibc settings always win.
-#if defined(__GLIBC__)
-  constexpr int kRetainedHeapBytes = 32 << 20;
-  if (std::getenv("MALLOC_TRIM_THRESHOLD_") != nullptr ||
-      std::getenv("MALLOC_TOP_PAD_") != nullptr || std::getenv("GLIBC_TUNABLES") != nullptr)
-    return false;
-  return mallopt(M_TRIM_THRESHOLD, kRetainedHeapBytes) == 1;
-#else
-  return false;
-#endif
+  return RetainFreedHeap(std::size_t{32} << 20);
 }
 
 }  // namespace occplan

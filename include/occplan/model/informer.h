@@ -94,10 +94,10 @@ std::int64_t CountParameters(const torch::nn::Module& module);
 /// attention buffers as fresh pages from the kernel and returns them afterwards; the page faults
 /// cost more than the arithmetic (small preset, one scene: about 73 ms → 21 ms, docs/model.md).
 /// Sets mallopt M_MMAP_THRESHOLD = 32 MiB (glibc's maximum) and M_TRIM_THRESHOLD = 1 GiB, so
-/// freed buffers stay in the process for reuse. Process-wide, and a superset of
-/// TuneAllocatorForSceneGeneration's setting (call this one after it). Does nothing and returns
-/// false when MALLOC_MMAP_THRESHOLD_, MALLOC_TRIM_THRESHOLD_ or GLIBC_TUNABLES is set or the C
-/// library is not glibc; returns true when applied.
+/// freed buffers stay in the process for reuse. Process-wide, through occplan::RetainFreedHeap
+/// (include/occplan/scene/allocator.h), which never lowers a setting: it combines with
+/// TuneAllocatorForSceneGeneration in either order. Does nothing and returns false when the
+/// user set glibc's allocator variables or the C library is not glibc; true when applied.
 bool TuneAllocatorForModel();
 
 }  // namespace occplan::model

@@ -1,0 +1,16 @@
+// One place for occplan's opt-in glibc allocator settings (see docs/benchmarks.md).
+#pragma once
+
+#include <cstddef>
+
+namespace occplan {
+
+/// Asks glibc to keep at least `trim_threshold_bytes` of freed heap in the process (mallopt
+/// M_TRIM_THRESHOLD) and, when `mmap_threshold_bytes` > 0, to serve blocks below that size from
+/// the heap instead of fresh mmap pages (M_MMAP_THRESHOLD). Process-wide and monotonic: a call
+/// never lowers a value an earlier call set, so callers (scene generation, the model) may opt in
+/// in any order. Does nothing and returns false when the user set MALLOC_TRIM_THRESHOLD_,
+/// MALLOC_MMAP_THRESHOLD_, MALLOC_TOP_PAD_ or GLIBC_TUNABLES, or the C library is not glibc.
+bool RetainFreedHeap(std::size_t trim_threshold_bytes, std::size_t mmap_threshold_bytes = 0);
+
+}  // namespace occplan
