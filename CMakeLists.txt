@@ -87,6 +87,9 @@ occplan_add_module(model DEPENDS occplan_scene occplan_perception ${TORCH_LIBRAR
                    PRIVATE_DEPENDS yaml-cpp)
 occplan_add_module(train DEPENDS occplan_model occplan_matching occplan_scenario occplan_womd
                    PRIVATE_DEPENDS yaml-cpp)
+# The Predictor seam and the learned predictors behind it.
+occplan_add_module(predict DEPENDS occplan_model occplan_train
+                   PRIVATE_DEPENDS nlohmann_json::nlohmann_json)
 
 # The umbrella target users link: occplan::occplan.
 add_library(occplan INTERFACE)

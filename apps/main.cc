@@ -18,48 +18,13 @@
 #include "occplan/scene/atomic_file.h"
 #include "occplan/womd/convert.h"
 #include "occplan/womd/tfrecord.h"
+#include "cli_common.h"
+#include "predict_command.h"
 #include "scene_input.h"
 #include "train_command.h"
 
 namespace occplan::cli {
 namespace {
-
-/// Options shared by the commands that observe a scene.
-struct ObserveFlags {
-  double occlusion_level = 1.0;
-  std::uint64_t seed = 0;
-  double sensor_range_m = 50.0;
-
-  void AddTo(CLI::App* app) {
-    app->add_option("--occlusion-level", occlusion_level,
-                    "Probability in [0, 1] that an agent other than the focal occluder occludes")
-        ->capture_default_str();
-    app->add_option("--seed", seed, "Seed of the draw of which agents occlude")
-        ->capture_default_str();
-    app->add_option("--range", sensor_range_m, "Sensor range in metres")->capture_default_str();
-  }
-  ObservationOptions ToOptions() const {
-    ObservationOptions options;
-    options.occlusion_level = occlusion_level;
-    options.sensor_range_m = sensor_range_m;
-    ValidateObservationOptions(options);
-    return options;
-  }
-};
-
-/// Flags that say how to read INPUT.
-struct InputFlags {
-  SceneInputOptions options;
-  void AddTo(CLI::App* app) {
-    app->add_option("--record", options.record, "WOMD shards: index of the scenario record to read")
-        ->capture_default_str()
-        ->check(CLI::NonNegativeNumber);
-    app->add_flag("--global-frame", options.global_frame,
-                  "WOMD: keep the file's global frame (default: ego-centred at the current step)");
-    app->add_flag("--skip-bad", options.skip_bad,
-                  "WOMD: skip damaged records instead of failing (the count is reported)");
-  }
-};
 
 nlohmann::json SceneInfoJson(const Scene& scene, const Observation& obs,
                              const ObserveFlags& flags) {
@@ -118,27 +83,12 @@ void PrintInfoText(const nlohmann::json& j) {
               j["num_grid_anchors"].get<int>());
 }
 
-void CheckOutputExtension(const std::string& path, std::initializer_list<const char*> allowed) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  std::string list;
-  for (const char* a : allowed) {
-    if (ext == a) return;
-    list += std::string(list.empty() ? "" : ", ") + a;
-  }
-  throw std::runtime_error(path + ": unsupported output extension '" + ext + "' (use " + list +
-                           ")");
-}
-
 void RenderScene(const Scene& scene, const Observation& obs, const std::string& path) {
   RenderOptions options;
   options.title = fmt::format("{}  —  {} observed, {} hidden", scene.scenario_id(),
                               obs.observed_agents.size(), obs.hidden_agents.size());
   MakeScenePicture(scene, &obs, options).Save(path);
 }
-
-constexpr const char* kInputHelp =
-    "Scene: FILE.yaml, FILE.tfrecord (WOMD), FILE.xml (CommonRoad) or generated:LAYOUT:SEED";
 
 int Main(int argc, char** argv) {
   CLI::App app{
@@ -207,8 +157,10 @@ int Main(int argc, char** argv) {
   convert->add_flag("--all-records", convert_all,
                     "WOMD input to .tfrecord output: convert every record (streamed), not one");
 
-  std::function<int()> train_handler;
+  std::function<int()> train_handler, predict_handler;
   AddTrainCommand(app, &train_handler);
+  AddPredictCommand(app, &predict_handler);
+  AddModelCommand(app, &predict_handler);
 
   try {
     app.parse(argc, argv);
@@ -217,6 +169,7 @@ int Main(int argc, char** argv) {
   }
 
   if (train_handler) return train_handler();
+  if (predict_handler) return predict_handler();
   if (*run) {
     const ObservationOptions options = run_flags.ToOptions();
     GeneratorOptions gen;

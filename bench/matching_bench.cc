@@ -55,6 +55,9 @@ BENCHMARK(BM_SolveAssignment)
     ->Args({10, 500})
     ->Args({20, 500})
     ->Args({500, 20})  // anchors × agents: the same problem, transposed inside
+    ->Args({500, 10})  // bench/lsap_vs_scipy.py compares these three with SciPy
+    ->Args({500, 30})
+    ->Args({500, 100})
     ->Args({100, 100})
     ->Args({300, 300})
     ->Args({500, 500})

@@ -52,7 +52,7 @@ SceneBatch RandomBatch(int batch_size) {
 }
 
 void BM_Inference(benchmark::State& state, const std::string& preset) {
-  torch::set_num_threads(1);
+  SetComputeThreads(1);
   torch::manual_seed(1);
   Informer model(LoadModelConfigYaml(ConfigDir() + "/" + preset + ".yaml"));
   model->eval();
@@ -66,7 +66,7 @@ void BM_Inference(benchmark::State& state, const std::string& preset) {
 }
 
 void BM_TrainingStep(benchmark::State& state, const std::string& preset) {
-  torch::set_num_threads(1);
+  SetComputeThreads(1);
   torch::manual_seed(1);
   Informer model(LoadModelConfigYaml(ConfigDir() + "/" + preset + ".yaml"));
   model->train();

@@ -6,7 +6,7 @@ heads: 4
 feedforward_width: 128
 encoder_layers: 2
 decoder_layers: 2
-dropout: 0.1
+dropout: 0.0  # every generated sample is seen once: no overfitting to guard against (docs/model.md)
 agent_mlp_hidden: [128, 128]
 polyline_point_widths: [32, 64]
 polyline_pooled_hidden: [64]
@@ -28,7 +28,7 @@ omega_traj: 1.0
 no_class_weight: 0.1
 sceneinformer_class_weights: [1, 50]
 train:
-  steps: 8000
+  steps: 10000
   batch_size: 8
   lr_peak: 5.0e-4
   warmup_steps: 500

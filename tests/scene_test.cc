@@ -3,6 +3,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+#include <cstdlib>
+
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -211,6 +216,18 @@ TEST(AllocatorTest, UserSettingsWinAndRepeatedCallsAreHarmless) {
   ::unsetenv("MALLOC_TOP_PAD_");
   EXPECT_TRUE(RetainFreedHeap(32u << 20, 1u << 20));
   EXPECT_TRUE(RetainFreedHeap(1u << 20));  // lower: kept as it was, still a success
+  ::setenv("MALLOC_MMAP_MAX_", "65536", 1);
+  EXPECT_FALSE(RetainFreedHeap(32u << 20, kNeverMmap));
+  ::unsetenv("MALLOC_MMAP_MAX_");
+  EXPECT_TRUE(RetainFreedHeap(32u << 20, kNeverMmap));
+  // With mmap off, a block far above glibc's largest mmap threshold (32 MiB) still comes from
+  // the heap, where freeing it keeps it for reuse.
+  void* big = std::malloc(std::size_t{64} << 20);
+  ASSERT_NE(big, nullptr);
+  const struct mallinfo2 before = mallinfo2();
+  EXPECT_GE(before.uordblks, std::size_t{64} << 20);  // counted as heap, not as an mmap chunk
+  EXPECT_LT(before.hblkhd, std::size_t{64} << 20);
+  std::free(big);
 #else
   EXPECT_FALSE(RetainFreedHeap(32u << 20));
 #endif

@@ -1,13 +1,15 @@
 // The MatchInformer / SceneInformer network (see include/occplan/model/informer.h).
 #include "occplan/model/informer.h"
 
-#include "occplan/scene/allocator.h"
+#include <dlfcn.h>
 
 #include <cstdlib>
 #include <limits>
 #include <stdexcept>
 #include <string>
 #include <utility>
+
+#include "occplan/scene/allocator.h"
 
 namespace occplan::model {
 namespace {
@@ -290,7 +292,19 @@ std::int64_t CountParameters(const torch::nn::Module& module) {
 bool TuneAllocatorForModel() {
   // Attention buffers of several MB per pass: serve them from the heap (mmap threshold at glibc's
   // 64-bit maximum) and keep them there between passes.
-  return RetainFreedHeap(std::size_t{1} << 30, std::size_t{32} << 20);
+  // Batch-size attention maps exceed glibc's largest mmap threshold (32 MiB): no mmap at all.
+  return RetainFreedHeap(std::size_t{1} << 30, kNeverMmap);
+}
+
+int SetComputeThreads(int threads) {
+  if (threads < 1) throw std::invalid_argument("threads must be >= 1, is " + std::to_string(threads));
+  torch::set_num_threads(threads);
+  // LibTorch's intra-op pool does not size OpenBLAS's own pool, which otherwise starts one
+  // spinning thread per core and competes with it (docs/model.md).
+  using SetThreads = void (*)(int);
+  const auto openblas = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  if (openblas != nullptr) openblas(threads);
+  return threads;
 }
 
 }  // namespace occplan::model

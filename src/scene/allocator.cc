@@ -13,14 +13,19 @@ namespace occplan {
 bool RetainFreedHeap(std::size_t trim_threshold_bytes, std::size_t mmap_threshold_bytes) {
 #if defined(__GLIBC__)
   for (const char* variable :
-       {"MALLOC_TRIM_THRESHOLD_", "MALLOC_MMAP_THRESHOLD_", "MALLOC_TOP_PAD_", "GLIBC_TUNABLES"})
+       {"MALLOC_TRIM_THRESHOLD_", "MALLOC_MMAP_THRESHOLD_", "MALLOC_MMAP_MAX_", "MALLOC_TOP_PAD_",
+        "GLIBC_TUNABLES"})
     if (std::getenv(variable) != nullptr) return false;  // the user's own settings win
   static std::mutex mutex;
   static std::size_t trim_applied = 0, mmap_applied = 0;
   const std::lock_guard<std::mutex> lock(mutex);
   bool ok = true;
   if (mmap_threshold_bytes > mmap_applied) {
-    ok = mallopt(M_MMAP_THRESHOLD, static_cast<int>(mmap_threshold_bytes)) == 1 && ok;
+    if (mmap_threshold_bytes == kNeverMmap) {
+      ok = mallopt(M_MMAP_MAX, 0) == 1 && ok;
+    } else {
+      ok = mallopt(M_MMAP_THRESHOLD, static_cast<int>(mmap_threshold_bytes)) == 1 && ok;
+    }
     mmap_applied = mmap_threshold_bytes;
   }
   if (trim_threshold_bytes > trim_applied) {

@@ -284,7 +284,7 @@ TrainResult Train(const TrainOptions& options) {
   const std::int64_t end = options.stop_at_step > 0 ? std::min(options.stop_at_step, total) : total;
   const int batch_size = static_cast<int>(config.train.batch_size);
 
-  torch::set_num_threads(options.threads);
+  model::SetComputeThreads(options.threads);
   // Training allocates the same multi-megabyte activation buffers every step: keep them in the
   // process instead of faulting them in from the kernel each time (docs/model.md, 4-5x here).
   model::TuneAllocatorForModel();

@@ -100,4 +100,10 @@ std::int64_t CountParameters(const torch::nn::Module& module);
 /// user set glibc's allocator variables or the C library is not glibc; true when applied.
 bool TuneAllocatorForModel();
 
+/// Runs the network on `threads` CPU threads: LibTorch's intra-op pool and, when LibTorch uses
+/// OpenBLAS, OpenBLAS's own pool too (left alone, it spins one thread per core against LibTorch's,
+/// 1.3-2x slower on two cores, docs/model.md). Throws std::invalid_argument when `threads` < 1.
+/// Returns `threads`.
+int SetComputeThreads(int threads);
+
 }  // namespace occplan::model

@@ -1,0 +1,71 @@
+// Flags and helpers shared by the occplan subcommands.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <cctype>
+#include <cstdint>
+#include <filesystem>
+#include <initializer_list>
+#include <stdexcept>
+#include <string>
+
+#include "occplan/perception/observation.h"
+#include "scene_input.h"
+
+namespace occplan::cli {
+
+/// Options shared by the commands that observe a scene.
+struct ObserveFlags {
+  double occlusion_level = 1.0;
+  std::uint64_t seed = 0;
+  double sensor_range_m = 50.0;
+
+  void AddTo(CLI::App* app) {
+    app->add_option("--occlusion-level", occlusion_level,
+                    "Probability in [0, 1] that an agent other than the focal occluder occludes")
+        ->capture_default_str();
+    app->add_option("--seed", seed, "Seed of the draw of which agents occlude")
+        ->capture_default_str();
+    app->add_option("--range", sensor_range_m, "Sensor range in metres")->capture_default_str();
+  }
+  ObservationOptions ToOptions() const {
+    ObservationOptions options;
+    options.occlusion_level = occlusion_level;
+    options.sensor_range_m = sensor_range_m;
+    ValidateObservationOptions(options);
+    return options;
+  }
+};
+
+/// Flags that say how to read INPUT.
+struct InputFlags {
+  SceneInputOptions options;
+  void AddTo(CLI::App* app) {
+    app->add_option("--record", options.record, "WOMD shards: index of the scenario record to read")
+        ->capture_default_str()
+        ->check(CLI::NonNegativeNumber);
+    app->add_flag("--global-frame", options.global_frame,
+                  "WOMD: keep the file's global frame (default: ego-centred at the current step)");
+    app->add_flag("--skip-bad", options.skip_bad,
+                  "WOMD: skip damaged records instead of failing (the count is reported)");
+  }
+};
+
+/// Throws std::runtime_error naming `path` unless its extension (any case) is one of `allowed`.
+inline void CheckOutputExtension(const std::string& path, std::initializer_list<const char*> allowed) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  std::string list;
+  for (const char* a : allowed) {
+    if (ext == a) return;
+    list += std::string(list.empty() ? "" : ", ") + a;
+  }
+  throw std::runtime_error(path + ": unsupported output extension '" + ext + "' (use " + list +
+                           ")");
+}
+
+inline constexpr const char* kInputHelp =
+    "Scene: FILE.yaml, FILE.tfrecord (WOMD), FILE.xml (CommonRoad) or generated:LAYOUT:SEED";
+
+}  // namespace occplan::cli
