@@ -88,6 +88,7 @@ int RunPredict(const PredictFlags& flags) {
   if (!(flags.threshold >= 0.0 && flags.threshold <= 1.0))
     throw std::runtime_error(fmt::format("--threshold {} must be in [0, 1]", flags.threshold));
   model::SetComputeThreads(flags.threads);
+  model::TuneAllocatorForModel();
   const ObservationOptions observe = flags.observe.ToOptions();
   PredictorOptions options;
   options.learned.checkpoint = flags.model_path;

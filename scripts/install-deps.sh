@@ -24,7 +24,7 @@ PACKAGES=(
   # pictures
   libcairo2-dev libgif-dev
   # tests, benchmarks, references
-  libgtest-dev libgmock-dev libbenchmark-dev python3-scipy
+  libgtest-dev libgmock-dev libbenchmark-dev python3-scipy python3-matplotlib
   # fuzzing (libFuzzer with AddressSanitizer and UndefinedBehaviorSanitizer)
   clang libclang-rt-14-dev
 )

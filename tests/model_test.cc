@@ -219,9 +219,12 @@ TEST_F(ModelTest, RealOutputsDoNotDependOnPadding) {
   // One sample alone at its exact size vs the same sample beside another, padded with extra
   // anchors, agents, polylines and points full of garbage: real outputs must agree.
   const SampleSizes real{3, 4, 5, 6};
-  for (const Variant variant : {Variant::kMatchInformer, Variant::kSceneInformer}) {
-    SCOPED_TRACE(VariantName(variant));
-    Informer model(TinyConfig(variant));
+  for (const Variant variant : {Variant::kMatchInformer, Variant::kSceneInformer})
+  for (const bool position_code : {false, true}) {
+    SCOPED_TRACE(VariantName(variant) + (position_code ? " with memory position encoding" : ""));
+    ModelConfig config = TinyConfig(variant);
+    config.memory_position_encoding = position_code;
+    Informer model(config);
     model->eval();
     torch::NoGradGuard no_grad;
     const ModelOutput alone = model->forward(MakeBatch({real}, 3, 4, 5, 6));
@@ -234,6 +237,22 @@ TEST_F(ModelTest, RealOutputsDoNotDependOnPadding) {
     EXPECT_LT(MaxAbsDiff(real_part(alone.mode_logits), real_part(padded.mode_logits)), 1e-5);
     EXPECT_TRUE(AllFinite(padded));
   }
+}
+
+TEST_F(ModelTest, MemoryPositionEncodingChangesTheOutputButNotTheParameters) {
+  ModelConfig config = TinyConfig(Variant::kMatchInformer);
+  torch::manual_seed(3);
+  Informer plain(config);
+  config.memory_position_encoding = true;
+  torch::manual_seed(3);
+  Informer coded(config);
+  EXPECT_EQ(CountParameters(*plain), CountParameters(*coded));  // the anchor MLP is shared
+  plain->eval();
+  coded->eval();
+  torch::NoGradGuard no_grad;
+  const SceneBatch batch = MakeBatch({{3, 4, 5, 6}}, 3, 4, 5, 6);
+  EXPECT_GT(MaxAbsDiff(plain->forward(batch).class_logits, coded->forward(batch).class_logits),
+            1e-4);
 }
 
 TEST_F(ModelTest, PaddingRegressionCatchesAMissingMask) {
@@ -267,9 +286,12 @@ TEST_F(ModelTest, AgentTypesUseTheirOwnEncoders) {
 }
 
 TEST_F(ModelTest, AllPaddingSampleRunsWithoutNaNInOutputsOrGradients) {
-  for (const Variant variant : {Variant::kMatchInformer, Variant::kSceneInformer}) {
-    SCOPED_TRACE(VariantName(variant));
-    Informer model(TinyConfig(variant));
+  for (const Variant variant : {Variant::kMatchInformer, Variant::kSceneInformer})
+  for (const bool position_code : {false, true}) {
+    SCOPED_TRACE(VariantName(variant) + (position_code ? " with memory position encoding" : ""));
+    ModelConfig config = TinyConfig(variant);
+    config.memory_position_encoding = position_code;
+    Informer model(config);
     model->train();
     // Sample 1 has no anchors, agents or polylines at all; sample 2 has anchors only.
     const SceneBatch batch = MakeBatch({{2, 3, 4, 5}, {0, 0, 0, 0}, {0, 0, 0, 4}}, 3, 4, 5, 6);

@@ -91,6 +91,7 @@ void VisitModelFields(F&& f, Config&... c) {
   f("position_head_hidden", c.position_head_hidden...);
   f("num_modes", c.num_modes...);
   f("heading_decoupling", c.heading_decoupling...);
+  f("memory_position_encoding", c.memory_position_encoding...);
   f("trajectory_loss", c.trajectory_loss...);
   f("lambda_pos", c.lambda_pos...);
   f("lambda_class", c.lambda_class...);

@@ -97,6 +97,12 @@ struct ModelConfig {
   /// predicted position. false ("w/o yaw"): the displacements are already in the ego frame and
   /// are added to the predicted position unrotated.
   bool heading_decoupling = true;
+  /// true: every encoder token (agent and polyline) also gets the anchor MLP's encoding of its
+  /// own position (an agent's last observed centre, a polyline's mean point) added, so that the
+  /// anchor queries and the scene tokens share one position code and cross-attention can find
+  /// "the token here" by a dot product (Anchor-/Conditional-DETR practice; docs/model.md).
+  /// false: tokens carry positions only inside their raw features (occplan's first models).
+  bool memory_position_encoding = false;
 
   // --- Loss and matching (read by the trainer) -----------------------------------------------
   /// MatchInformer only. false = the paper's "w/o traj" ablation: the trajectory term of eq. 8
