@@ -19,6 +19,7 @@
 #include "occplan/womd/convert.h"
 #include "occplan/womd/tfrecord.h"
 #include "cli_common.h"
+#include "evaluate_command.h"
 #include "predict_command.h"
 #include "scene_input.h"
 #include "train_command.h"
@@ -161,6 +162,7 @@ int Main(int argc, char** argv) {
   AddTrainCommand(app, &train_handler);
   AddPredictCommand(app, &predict_handler);
   AddModelCommand(app, &predict_handler);
+  AddEvaluateCommand(app, &predict_handler);
 
   try {
     app.parse(argc, argv);

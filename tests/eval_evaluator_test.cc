@@ -1,0 +1,138 @@
+// The evaluator: same samples for every model, thread-count invariance, clear errors.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "occplan/eval/evaluator.h"
+#include "occplan/model/config.h"
+#include "occplan/model/informer.h"
+#include "occplan/train/checkpoint.h"
+#include "test_utils.h"
+
+namespace occplan::eval {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string FreshCheckpoint(const std::string& preset, const std::string& dir) {
+  torch::manual_seed(11);
+  const model::ModelConfig config =
+      model::LoadModelConfigYaml(testing::SourceDir() + "/configs/" + preset + ".yaml");
+  model::Informer network(config);
+  const std::string path = dir + "/" + preset + ".pt";
+  train::SaveCheckpoint(path, config, network, nullptr, {});
+  return path;
+}
+
+EvaluationOptions Small() {
+  EvaluationOptions o;
+  o.levels = {0.5, 1.0};
+  o.samples = 10;
+  o.batch_size = 4;
+  return o;
+}
+
+void ExpectSame(const LevelResult& a, const LevelResult& b) {
+  ASSERT_EQ(a.confusion.size(), b.confusion.size());
+  for (std::size_t k = 0; k < a.confusion.size(); ++k) {
+    EXPECT_EQ(a.confusion[k].tp, b.confusion[k].tp);
+    EXPECT_EQ(a.confusion[k].fp, b.confusion[k].fp);
+    EXPECT_EQ(a.confusion[k].fn, b.confusion[k].fn);
+    EXPECT_EQ(a.confusion[k].tn, b.confusion[k].tn);
+  }
+  EXPECT_EQ(a.positives, b.positives);
+  EXPECT_EQ(a.duplicates, b.duplicates);
+  EXPECT_EQ(a.ade_occluded_sum, b.ade_occluded_sum);  // bit for bit
+  EXPECT_EQ(a.fde_observed_sum, b.fde_observed_sum);
+  EXPECT_EQ(a.ade_observed_count, b.ade_observed_count);
+}
+
+TEST(EvaluatorTest, ResultsDoNotDependOnTheThreadCountAndModelsSeeTheSameSamples) {
+  const std::string dir = testing::TempDir();
+  const std::vector<std::string> models = {FreshCheckpoint("matchinformer-small", dir),
+                                           FreshCheckpoint("sceneinformer-small", dir)};
+  EvaluationOptions options = Small();
+  const EvaluationResult one = Evaluate(models, options);
+  options.threads = 3;
+  std::int64_t last_done = 0;
+  options.progress = [&](std::int64_t done, std::int64_t total) {
+    EXPECT_GT(done, last_done);
+    EXPECT_EQ(total, 2 * 2 * 10);
+    last_done = done;
+  };
+  const EvaluationResult three = Evaluate(models, options);
+  EXPECT_EQ(last_done, 40);
+  ASSERT_EQ(one.rows.size(), 4u);
+  ASSERT_EQ(three.rows.size(), 4u);
+  for (std::size_t r = 0; r < one.rows.size(); ++r) ExpectSame(one.rows[r], three.rows[r]);
+
+  EXPECT_EQ(one.models[0].name, "matchinformer-small");
+  EXPECT_EQ(one.models[1].variant, "sceneinformer");
+  EXPECT_GT(one.models[0].parameters, 0);
+  // The same samples: the same number of hidden agents for both models at each level.
+  for (int level = 0; level < 2; ++level) {
+    const LevelResult& m = one.rows[level];
+    const LevelResult& s = one.rows[2 + level];
+    EXPECT_EQ(m.level, s.level);
+    EXPECT_EQ(m.hidden_agents, s.hidden_agents);
+    EXPECT_EQ(m.confusion_2m.tp + m.confusion_2m.fn, m.hidden_agents);
+    EXPECT_GT(m.hidden_agents, 0);
+    EXPECT_GT(m.ade_observed_count + m.ade_occluded_count, 0);
+    EXPECT_TRUE(std::isfinite(m.MinAdeObserved()));
+  }
+}
+
+TEST(EvaluatorTest, BadOptionsAreClearErrors) {
+  const std::string dir = testing::TempDir();
+  EvaluationOptions options = Small();
+  options.levels = {0.5, 1.5};
+  try {
+    Evaluate({dir + "/any.pt"}, options);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("1.5"));
+  }
+  options = Small();
+  options.samples = 0;
+  EXPECT_THROW(Evaluate({dir + "/any.pt"}, options), std::invalid_argument);
+  EXPECT_THROW(Evaluate({}, Small()), std::invalid_argument);
+  try {
+    Evaluate({dir + "/missing.pt"}, Small());
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("missing.pt"));
+  }
+}
+
+TEST(EvaluateCliTest, WritesTheDocumentedFilesAndRefusesBadLevels) {
+  const std::string dir = testing::TempDir();
+  const std::string model = FreshCheckpoint("matchinformer-small", dir);
+  auto r = testing::RunCli({"evaluate", "--model", model, "--levels", "0.5,1", "--samples", "4",
+                            "--out", dir + "/ev"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(testing::ReadFile(dir + "/ev/results.json"));
+  ASSERT_EQ(j["models"].size(), 1u);
+  EXPECT_EQ(j["models"][0]["name"], "matchinformer-small");
+  EXPECT_GT(j["models"][0]["parameters"].get<std::int64_t>(), 0);
+  ASSERT_EQ(j["rows"].size(), 2u);
+  for (const char* key : {"model", "level", "samples", "mcc", "positives_per_hidden",
+                          "duplicates_per_hidden", "precision_2m", "sensitivity_2m",
+                          "specificity_2m", "f1_2m", "minade_occluded", "minade_observed",
+                          "minfde_occluded", "minfde_observed"})
+    EXPECT_TRUE(j["rows"][0].contains(key)) << key;
+  for (const char* d : {"0", "1", "2", "3", "4"}) EXPECT_TRUE(j["rows"][0]["mcc"].contains(d)) << d;
+  EXPECT_NE(testing::ReadFile(dir + "/ev/results.md").find("MCC@2 m"), std::string::npos);
+  EXPECT_NE(testing::ReadFile(dir + "/ev/results.csv").find("mcc_2m"), std::string::npos);
+
+  r = testing::RunCli({"evaluate", "--model", model, "--levels", "0.5,1.2", "--out", dir + "/bad"});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.err, HasSubstr("1.2"));
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/bad/results.json"));
+}
+
+}  // namespace
+}  // namespace occplan::eval
