@@ -18,13 +18,7 @@ namespace {
 using ::testing::HasSubstr;
 
 std::string FreshCheckpoint(const std::string& preset, const std::string& dir) {
-  torch::manual_seed(11);
-  const model::ModelConfig config =
-      model::LoadModelConfigYaml(testing::SourceDir() + "/configs/" + preset + ".yaml");
-  model::Informer network(config);
-  const std::string path = dir + "/" + preset + ".pt";
-  train::SaveCheckpoint(path, config, network, nullptr, {});
-  return path;
+  return testing::SaveFreshCheckpoint(preset, dir + "/" + preset + ".pt", 11);
 }
 
 EvaluationOptions Small() {

@@ -25,15 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-/// A freshly initialised model of `preset` saved as a checkpoint (weights do not matter here).
-std::string SaveFreshCheckpoint(const std::string& preset, const std::string& path) {
-  torch::manual_seed(5);
-  const model::ModelConfig config =
-      model::LoadModelConfigYaml(testing::SourceDir() + "/configs/" + preset + ".yaml");
-  model::Informer network(config);
-  train::SaveCheckpoint(path, config, network, nullptr, {});
-  return path;
-}
+using testing::SaveFreshCheckpoint;
 
 class PredictTest : public ::testing::Test {
  protected:

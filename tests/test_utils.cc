@@ -1,5 +1,9 @@
 #include "test_utils.h"
 
+#include "occplan/model/config.h"
+#include "occplan/model/informer.h"
+#include "occplan/train/checkpoint.h"
+
 #include <sys/wait.h>
 
 #include <unistd.h>
@@ -116,6 +120,16 @@ CliResult RunCli(const std::vector<std::string>& args) {
   r.out = ReadFile(out_path);
   r.err = ReadFile(err_path);
   return r;
+}
+
+std::string SaveFreshCheckpoint(const std::string& preset, const std::string& path,
+                                std::uint64_t seed) {
+  torch::manual_seed(seed);
+  const model::ModelConfig config =
+      model::LoadModelConfigYaml(SourceDir() + "/configs/" + preset + ".yaml");
+  model::Informer network(config);
+  train::SaveCheckpoint(path, config, network, nullptr, {});
+  return path;
 }
 
 }  // namespace occplan::testing

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -54,5 +55,11 @@ std::string TempDir();
 std::string ReadFile(const std::string& path);
 /// Writes a whole file (for bad-input fixtures).
 void WriteFile(const std::string& path, const std::string& contents);
+
+/// Saves a freshly initialised model of configs/<preset>.yaml (torch seeded with `seed`) as a
+/// checkpoint at `path` and returns `path`: weights for tests that need a loadable model but not
+/// a trained one.
+std::string SaveFreshCheckpoint(const std::string& preset, const std::string& path,
+                                std::uint64_t seed = 5);
 
 }  // namespace occplan::testing
