@@ -53,7 +53,8 @@ struct InputFlags {
 };
 
 /// Throws std::runtime_error naming `path` unless its extension (any case) is one of `allowed`.
-inline void CheckOutputExtension(const std::string& path, std::initializer_list<const char*> allowed) {
+inline void CheckOutputExtension(const std::string& path,
+                                 std::initializer_list<const char*> allowed) {
   std::string ext = std::filesystem::path(path).extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   std::string list;

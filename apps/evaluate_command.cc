@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <unistd.h>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -10,7 +11,6 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include "occplan/eval/evaluator.h"
@@ -32,7 +32,9 @@ struct EvaluateFlags {
 };
 
 /// NaN (no agent counted) as JSON null.
-nlohmann::json Number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+nlohmann::json Number(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+}
 std::string Cell(double v, int digits = 3) {
   return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : "–";
 }
@@ -46,16 +48,21 @@ nlohmann::json ResultsJson(const eval::EvaluationResult& r, const EvaluateFlags&
   j["data"] = f.womd.empty() ? nlohmann::json("generated") : nlohmann::json(f.womd);
   j["models"] = nlohmann::json::array();
   for (const eval::EvaluatedModel& m : r.models)
-    j["models"].push_back({{"name", m.name}, {"file", m.file}, {"variant", m.variant},
-                           {"parameters", m.parameters}, {"trained_steps", m.trained_steps}});
+    j["models"].push_back({{"name", m.name},
+                           {"file", m.file},
+                           {"variant", m.variant},
+                           {"parameters", m.parameters},
+                           {"trained_steps", m.trained_steps}});
   j["rows"] = nlohmann::json::array();
   for (const eval::LevelResult& row : r.rows) {
     nlohmann::json mcc, counts;
     for (std::size_t k = 0; k < row.tolerances_m.size(); ++k) {
       const std::string key = fmt::format("{:g}", row.tolerances_m[k]);
       mcc[key] = row.confusion[k].Mcc();
-      counts[key] = {{"tp", row.confusion[k].tp}, {"fp", row.confusion[k].fp},
-                     {"fn", row.confusion[k].fn}, {"tn", row.confusion[k].tn}};
+      counts[key] = {{"tp", row.confusion[k].tp},
+                     {"fp", row.confusion[k].fp},
+                     {"fn", row.confusion[k].fn},
+                     {"tn", row.confusion[k].tn}};
     }
     j["rows"].push_back({{"model", row.model},
                          {"level", row.level},
@@ -91,10 +98,10 @@ std::string ResultsCsv(const eval::EvaluationResult& r) {
     out << row.model << ',' << row.level << ',' << row.samples << ',' << row.hidden_agents << ','
         << row.positives;
     for (const eval::Confusion& c : row.confusion) out << ',' << fmt::format("{:.6f}", c.Mcc());
-    for (double v : {row.PositivesPerHidden(), row.DuplicatesPerHidden(),
-                     row.confusion_2m.Precision(), row.confusion_2m.Sensitivity(),
-                     row.confusion_2m.Specificity(), row.confusion_2m.F1(), row.MinAdeOccluded(),
-                     row.MinAdeObserved(), row.MinFdeOccluded(), row.MinFdeObserved()})
+    for (double v :
+         {row.PositivesPerHidden(), row.DuplicatesPerHidden(), row.confusion_2m.Precision(),
+          row.confusion_2m.Sensitivity(), row.confusion_2m.Specificity(), row.confusion_2m.F1(),
+          row.MinAdeOccluded(), row.MinAdeObserved(), row.MinFdeOccluded(), row.MinFdeObserved()})
       out << ',' << (std::isfinite(v) ? fmt::format("{:.6f}", v) : "");
     out << '\n';
   }
@@ -163,8 +170,8 @@ int RunEvaluate(const EvaluateFlags& flags) {
     if (!tty && percent == last_printed && done != total) return;
     last_printed = percent;
     std::fprintf(stderr, "%sevaluate %lld/%lld samples (%lld %%) | %.1f samples/s | ETA %.0f s%s",
-                 tty ? "\r\033[K" : "", static_cast<long long>(done),
-                 static_cast<long long>(total), static_cast<long long>(percent), done / s,
+                 tty ? "\r\033[K" : "", static_cast<long long>(done), static_cast<long long>(total),
+                 static_cast<long long>(percent), done / s,
                  (total - done) / std::max(1e-9, done / s), tty ? "" : "\n");
     std::fflush(stderr);
   };

@@ -10,11 +10,11 @@
 
 #include "cli_common.h"
 #include "occplan/predict/predictor.h"
-#include "occplan/train/checkpoint.h"
 #include "occplan/render/layers.h"
 #include "occplan/render/picture.h"
 #include "occplan/render/prediction_layers.h"
 #include "occplan/scene/atomic_file.h"
+#include "occplan/train/checkpoint.h"
 #include "scene_input.h"
 
 namespace occplan::cli {
@@ -38,9 +38,9 @@ void SavePredictionPicture(const Scene& scene, const Observation& obs, const Pre
                            const std::string& picture_path) {
   RenderOptions options;
   const std::vector<int> positives = pred.Positives(threshold);
-  options.title = fmt::format("{}  —  {}: {} anchors above {:.2f}, {} hidden agents",
-                              scene.scenario_id(), pred.model, positives.size(), threshold,
-                              obs.hidden_agents.size());
+  options.title =
+      fmt::format("{}  —  {}: {} anchors above {:.2f}, {} hidden agents", scene.scenario_id(),
+                  pred.model, positives.size(), threshold, obs.hidden_agents.size());
   const int step = obs.current_step;
   options.view_center = scene.ego().states[step].position();
   Picture picture(options);
@@ -115,8 +115,8 @@ int RunPredict(const PredictFlags& flags) {
 
 /// `occplan model info FILE...`: variant, size and parameters of configs or checkpoints.
 int RunModelInfo(const std::vector<std::string>& files) {
-  std::printf("%-46s %-14s %7s %7s %7s %12s %s\n", "file", "variant", "d_model", "layers",
-              "modes", "parameters", "trained steps");
+  std::printf("%-46s %-14s %7s %7s %7s %12s %s\n", "file", "variant", "d_model", "layers", "modes",
+              "parameters", "trained steps");
   for (const std::string& file : files) {
     const std::string ext = LowerExtension(file);
     model::ModelConfig config;
@@ -131,8 +131,7 @@ int RunModelInfo(const std::vector<std::string>& files) {
     torch::manual_seed(0);
     const model::Informer network(config);
     std::printf("%-46s %-14s %7lld %3lld+%-3lld %7lld %12lld %s\n", file.c_str(),
-                model::VariantName(config.variant).c_str(),
-                static_cast<long long>(config.d_model),
+                model::VariantName(config.variant).c_str(), static_cast<long long>(config.d_model),
                 static_cast<long long>(config.encoder_layers),
                 static_cast<long long>(config.decoder_layers),
                 static_cast<long long>(config.num_modes),

@@ -36,9 +36,11 @@ std::string ConfigDir() {
 void BM_Predict(benchmark::State& state, const std::string& preset) {
   model::SetComputeThreads(1);
   torch::manual_seed(1);
-  const model::ModelConfig config = model::LoadModelConfigYaml(ConfigDir() + "/" + preset + ".yaml");
+  const model::ModelConfig config =
+      model::LoadModelConfigYaml(ConfigDir() + "/" + preset + ".yaml");
   const std::string checkpoint =
-      (std::filesystem::temp_directory_path() / ("occplan-predict-bench-" + preset + ".pt")).string();
+      (std::filesystem::temp_directory_path() / ("occplan-predict-bench-" + preset + ".pt"))
+          .string();
   {
     model::Informer network(config);
     train::SaveCheckpoint(checkpoint, config, network, nullptr, {});

@@ -104,18 +104,18 @@ TEST(EvaluatorTest, BadOptionsAreClearErrors) {
 TEST(EvaluateCliTest, WritesTheDocumentedFilesAndRefusesBadLevels) {
   const std::string dir = testing::TempDir();
   const std::string model = FreshCheckpoint("matchinformer-small", dir);
-  auto r = testing::RunCli({"evaluate", "--model", model, "--levels", "0.5,1", "--samples", "4",
-                            "--out", dir + "/ev"});
+  auto r = testing::RunCli(
+      {"evaluate", "--model", model, "--levels", "0.5,1", "--samples", "4", "--out", dir + "/ev"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(testing::ReadFile(dir + "/ev/results.json"));
   ASSERT_EQ(j["models"].size(), 1u);
   EXPECT_EQ(j["models"][0]["name"], "matchinformer-small");
   EXPECT_GT(j["models"][0]["parameters"].get<std::int64_t>(), 0);
   ASSERT_EQ(j["rows"].size(), 2u);
-  for (const char* key : {"model", "level", "samples", "mcc", "positives_per_hidden",
-                          "duplicates_per_hidden", "precision_2m", "sensitivity_2m",
-                          "specificity_2m", "f1_2m", "minade_occluded", "minade_observed",
-                          "minfde_occluded", "minfde_observed"})
+  for (const char* key :
+       {"model", "level", "samples", "mcc", "positives_per_hidden", "duplicates_per_hidden",
+        "precision_2m", "sensitivity_2m", "specificity_2m", "f1_2m", "minade_occluded",
+        "minade_observed", "minfde_occluded", "minfde_observed"})
     EXPECT_TRUE(j["rows"][0].contains(key)) << key;
   for (const char* d : {"0", "1", "2", "3", "4"}) EXPECT_TRUE(j["rows"][0]["mcc"].contains(d)) << d;
   EXPECT_NE(testing::ReadFile(dir + "/ev/results.md").find("MCC@2 m"), std::string::npos);

@@ -16,7 +16,7 @@ TEST(ConfusionTest, MccOnKnownMatrices) {
   EXPECT_NEAR(c.Sensitivity(), 6.0 / 9.0, 1e-12);
   EXPECT_NEAR(c.Specificity(), 89.0 / 91.0, 1e-12);
   EXPECT_NEAR(c.F1(), 12.0 / 17.0, 1e-12);
-  EXPECT_DOUBLE_EQ((Confusion{5, 0, 0, 7}).Mcc(), 1.0);  // perfect
+  EXPECT_DOUBLE_EQ((Confusion{5, 0, 0, 7}).Mcc(), 1.0);   // perfect
   EXPECT_DOUBLE_EQ((Confusion{0, 4, 3, 0}).Mcc(), -1.0);  // all wrong
 }
 
@@ -97,7 +97,8 @@ TEST(MatchOccupancyTest, OneToOneAmongCloseAgentsAndNoDuplicateForAnotherAgentsM
   EXPECT_EQ(o.match[0], 0);
   EXPECT_EQ(o.match[1], 1);
   // One prediction between two agents serves only one of them.
-  const OccupancyOutcome one = MatchOccupancy(Line({0.1, 0.9, 0.1}), {{{0.5, 0.0}, 0}, {{2.5, 0.0}, 2}}, 2.0);
+  const OccupancyOutcome one =
+      MatchOccupancy(Line({0.1, 0.9, 0.1}), {{{0.5, 0.0}, 0}, {{2.5, 0.0}, 2}}, 2.0);
   EXPECT_EQ(one.confusion.tp, 1);
   EXPECT_EQ(one.confusion.fn, 1);
 }
@@ -117,8 +118,8 @@ TEST(MatchOccupancyTest, EmptyCasesAndBadInput) {
 TEST(DisplacementErrorsTest, MinOverModesWithInvalidSteps) {
   const std::vector<Vec2> truth = {{1, 0}, {2, 0}, {3, 0}, {4, 0}};
   const std::vector<std::vector<Vec2>> modes = {
-      {{1, 1}, {2, 1}, {3, 1}, {4, 1}},   // 1 m off everywhere
-      {{1, 0}, {2, 0}, {3, 0}, {4, 3}},   // exact but for the last step (3 m)
+      {{1, 1}, {2, 1}, {3, 1}, {4, 1}},  // 1 m off everywhere
+      {{1, 0}, {2, 0}, {3, 0}, {4, 3}},  // exact but for the last step (3 m)
   };
   auto e = MinDisplacementErrors(modes, truth, {true, true, true, true});
   ASSERT_TRUE(e.has_value());

@@ -72,16 +72,16 @@ TEST_F(PredictTest, MatchInformerPredictionIsWellFormedAndInTheSceneFrame) {
     EXPECT_LE(a.occupancy, 1.0);
     EXPECT_NEAR(a.occupancy, out.OccupancyProbability()[0][n].item<double>(), 1e-6);
     ASSERT_TRUE(a.class_given_occupied.has_value());
-    EXPECT_NEAR((*a.class_given_occupied)[0] + (*a.class_given_occupied)[1] +
-                    (*a.class_given_occupied)[2],
-                1.0, 1e-9);
+    EXPECT_NEAR(
+        (*a.class_given_occupied)[0] + (*a.class_given_occupied)[1] + (*a.class_given_occupied)[2],
+        1.0, 1e-9);
     ASSERT_TRUE(a.has_pose);
     // Back to the ego frame with the features' own transform: the network's position.
     const Vec2 ego = sample.ToEgoFrame(a.position);
     EXPECT_NEAR(ego.x, out.position[0][n][0].item<double>(), 1e-4);
     EXPECT_NEAR(ego.y, out.position[0][n][1].item<double>(), 1e-4);
-    const double ego_heading = std::atan2(out.heading[0][n][1].item<double>(),
-                                          out.heading[0][n][0].item<double>());
+    const double ego_heading =
+        std::atan2(out.heading[0][n][1].item<double>(), out.heading[0][n][0].item<double>());
     EXPECT_NEAR(std::remainder(a.heading - sample.ego_heading - ego_heading, 2 * M_PI), 0.0, 1e-5);
     ASSERT_EQ(a.modes.size(), 6u);
     double total = 0.0;
@@ -197,7 +197,8 @@ TEST(PredictionLayersTest, OccupancyRunsFromWhiteToRed) {
   const RasterImage image = picture.Rasterize();
   const auto pixel = [&](const Vec2& world) {
     const Vec2 px = picture.WorldToPixel(world);
-    const std::size_t i = 4 * (static_cast<std::size_t>(px.y) * image.width + static_cast<std::size_t>(px.x));
+    const std::size_t i =
+        4 * (static_cast<std::size_t>(px.y) * image.width + static_cast<std::size_t>(px.x));
     return std::array<int, 3>{image.rgba[i], image.rgba[i + 1], image.rgba[i + 2]};
   };
   const auto red = pixel({-5.0, 0.0}), white = pixel({5.0, 0.0});
@@ -224,7 +225,8 @@ TEST(PredictCliTest, WritesJsonAndPicture) {
 TEST(PredictCliTest, BadInputIsOneLineNamingIt) {
   const std::string dir = testing::TempDir();
   const std::string scenario = testing::SourceDir() + "/scenarios/cyclist-behind-parked-van.yaml";
-  auto r = testing::RunCli({"predict", scenario, "--model", dir + "/nope.pt", "--out", dir + "/p.json"});
+  auto r =
+      testing::RunCli({"predict", scenario, "--model", dir + "/nope.pt", "--out", dir + "/p.json"});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.err, HasSubstr("nope.pt"));
   EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;

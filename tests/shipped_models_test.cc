@@ -27,8 +27,8 @@ std::string ModelPath(const std::string& name) {
   return testing::SourceDir() + "/models/" + name + ".pt";
 }
 
-#define REQUIRE_SHIPPED(name)                                                        \
-  do {                                                                               \
+#define REQUIRE_SHIPPED(name)                                                       \
+  do {                                                                              \
     if (!fs::exists(ModelPath(name))) GTEST_SKIP() << ModelPath(name) << " absent"; \
   } while (0)
 
@@ -56,8 +56,8 @@ TEST_F(ShippedModelsTest, LoadMatchTheirNamesAndPredict) {
     PredictorOptions options;
     options.learned.checkpoint = ModelPath(name);
     const auto predictor = MakePredictor(variant, options);
-    const Scene scene = LoadSceneFile(testing::SourceDir() +
-                                         "/scenarios/cyclist-behind-parked-van.yaml");
+    const Scene scene =
+        LoadSceneFile(testing::SourceDir() + "/scenarios/cyclist-behind-parked-van.yaml");
     const Observation obs = Observe(scene, ObservationOptions{}, 0);
     const Prediction p = predictor->Predict(scene, obs);
     ASSERT_FALSE(p.anchors.empty());
@@ -81,12 +81,13 @@ TEST_F(ShippedModelsTest, BeatAnUntrainedNetworkOnTestSamples) {
     torch::manual_seed(1);
     model::Informer fresh(config);
     const train::SampleSource test(train::Split::kTest, train::DataOptions{});
-    const train::ValidationResult untrained = train::Validate(fresh, config, test, kTestSamples, 8, 1);
-    std::printf("%s on %d test samples: loss %.3f (untrained %.3f), classification %.3f, "
-                "trajectory %.3f, positives per hidden agent %.2f\n",
-                name, kTestSamples, trained.loss.total, untrained.loss.total,
-                trained.loss.classification, trained.loss.trajectory,
-                trained.positives_per_hidden_agent);
+    const train::ValidationResult untrained =
+        train::Validate(fresh, config, test, kTestSamples, 8, 1);
+    std::printf(
+        "%s on %d test samples: loss %.3f (untrained %.3f), classification %.3f, "
+        "trajectory %.3f, positives per hidden agent %.2f\n",
+        name, kTestSamples, trained.loss.total, untrained.loss.total, trained.loss.classification,
+        trained.loss.trajectory, trained.positives_per_hidden_agent);
     EXPECT_LT(trained.loss.total, 0.5 * untrained.loss.total);
     EXPECT_LT(trained.loss.classification, untrained.loss.classification);
     EXPECT_LT(trained.loss.trajectory, untrained.loss.trajectory);
@@ -100,10 +101,11 @@ TEST_F(ShippedModelsTest, MatchInformerIsLessRedundantThanSceneInformer) {
   const train::ValidationResult scene = Evaluate(ModelPath("sceneinformer-small"));
   ASSERT_EQ(match.hidden_agents, scene.hidden_agents);  // the same samples
   ASSERT_GT(match.hidden_agents, 0);
-  std::printf("positives per hidden agent on %d test samples (%lld hidden agents): "
-              "matchinformer %.2f, sceneinformer %.2f\n",
-              kTestSamples, static_cast<long long>(match.hidden_agents),
-              match.positives_per_hidden_agent, scene.positives_per_hidden_agent);
+  std::printf(
+      "positives per hidden agent on %d test samples (%lld hidden agents): "
+      "matchinformer %.2f, sceneinformer %.2f\n",
+      kTestSamples, static_cast<long long>(match.hidden_agents), match.positives_per_hidden_agent,
+      scene.positives_per_hidden_agent);
   EXPECT_LT(match.positives_per_hidden_agent, scene.positives_per_hidden_agent);
 }
 

@@ -86,12 +86,12 @@ void ScoreBatch(const train::InferenceModel& model, const train::Batch& batch,
     for (int64_t g = 0; g < G; ++g) {
       if (!gt_mask[b][g] || !gt_hidden[b][g]) continue;
       const int64_t label = gt_label[b][g];
-      hidden.push_back({{gpos[b][g][0], gpos[b][g][1]},
-                        label >= 0 && label < N ? index_in_a[label] : -1});
+      hidden.push_back(
+          {{gpos[b][g][0], gpos[b][g][1]}, label >= 0 && label < N ? index_in_a[label] : -1});
     }
     for (std::size_t k = 0; k < options.tolerances_m.size(); ++k)
-      row->confusion[k] += MatchOccupancy(anchors, hidden, options.tolerances_m[k],
-                                          options.threshold).confusion;
+      row->confusion[k] +=
+          MatchOccupancy(anchors, hidden, options.tolerances_m[k], options.threshold).confusion;
     const OccupancyOutcome at2 = MatchOccupancy(anchors, hidden, 2.0, options.threshold);
     row->confusion_2m += at2.confusion;
     row->positives += at2.positives;
@@ -104,7 +104,8 @@ void ScoreBatch(const train::InferenceModel& model, const train::Batch& batch,
       if (g < 0 || !anchor_mask[b][n] || !gt_mask[b][g]) continue;
       std::vector<std::vector<Vec2>> modes(static_cast<std::size_t>(M));
       for (int64_t m = 0; m < M; ++m)
-        for (int64_t t = 0; t < T; ++t) modes[m].push_back({traj[b][n][m][t][0], traj[b][n][m][t][1]});
+        for (int64_t t = 0; t < T; ++t)
+          modes[m].push_back({traj[b][n][m][t][0], traj[b][n][m][t][1]});
       std::vector<Vec2> truth;
       std::vector<bool> valid;
       for (int64_t t = 0; t < T; ++t) {
@@ -148,10 +149,18 @@ double LevelResult::PositivesPerHidden() const {
 double LevelResult::DuplicatesPerHidden() const {
   return hidden_agents > 0 ? static_cast<double>(duplicates) / hidden_agents : 0.0;
 }
-double LevelResult::MinAdeOccluded() const { return Mean(ade_occluded_sum, ade_occluded_count); }
-double LevelResult::MinAdeObserved() const { return Mean(ade_observed_sum, ade_observed_count); }
-double LevelResult::MinFdeOccluded() const { return Mean(fde_occluded_sum, fde_occluded_count); }
-double LevelResult::MinFdeObserved() const { return Mean(fde_observed_sum, fde_observed_count); }
+double LevelResult::MinAdeOccluded() const {
+  return Mean(ade_occluded_sum, ade_occluded_count);
+}
+double LevelResult::MinAdeObserved() const {
+  return Mean(ade_observed_sum, ade_observed_count);
+}
+double LevelResult::MinFdeOccluded() const {
+  return Mean(fde_occluded_sum, fde_occluded_count);
+}
+double LevelResult::MinFdeObserved() const {
+  return Mean(fde_observed_sum, fde_observed_count);
+}
 
 EvaluationResult Evaluate(const std::vector<std::string>& checkpoints,
                           const EvaluationOptions& options) {

@@ -39,10 +39,18 @@ double Confusion::Mcc() const {
   return (TP * TN - FP * FN) / std::sqrt(denominator);
 }
 
-double Confusion::Precision() const { return Ratio(double(tp), double(tp + fp)); }
-double Confusion::Sensitivity() const { return Ratio(double(tp), double(tp + fn)); }
-double Confusion::Specificity() const { return Ratio(double(tn), double(tn + fp)); }
-double Confusion::F1() const { return Ratio(2.0 * double(tp), double(2 * tp + fp + fn)); }
+double Confusion::Precision() const {
+  return Ratio(double(tp), double(tp + fp));
+}
+double Confusion::Sensitivity() const {
+  return Ratio(double(tp), double(tp + fn));
+}
+double Confusion::Specificity() const {
+  return Ratio(double(tn), double(tn + fp));
+}
+double Confusion::F1() const {
+  return Ratio(2.0 * double(tp), double(2 * tp + fp + fn));
+}
 
 OccupancyOutcome MatchOccupancy(const std::vector<OccupancyAnchor>& anchors,
                                 const std::vector<HiddenTruth>& hidden, double tolerance_m,
@@ -84,7 +92,8 @@ OccupancyOutcome MatchOccupancy(const std::vector<OccupancyAnchor>& anchors,
   out.confusion.tp = tp;
   out.confusion.fp = rows - tp;
   out.confusion.fn = cols - tp;
-  out.confusion.tn = std::max<std::int64_t>(0, num_anchors - tp - out.confusion.fp - out.confusion.fn);
+  out.confusion.tn =
+      std::max<std::int64_t>(0, num_anchors - tp - out.confusion.fp - out.confusion.fn);
   for (int g = 0; g < cols; ++g) {
     for (int r = 0; r < rows; ++r) {
       if (assignment.row_to_col[r] >= 0) continue;  // some agent's match: not a duplicate
@@ -101,9 +110,11 @@ std::optional<DisplacementErrors> MinDisplacementErrors(const std::vector<std::v
                                                         const std::vector<bool>& valid) {
   if (valid.size() != truth.size())
     throw std::invalid_argument("MinDisplacementErrors: " + std::to_string(truth.size()) +
-                                " truth steps but " + std::to_string(valid.size()) + " valid flags");
+                                " truth steps but " + std::to_string(valid.size()) +
+                                " valid flags");
   const std::size_t steps = truth.size();
-  const std::size_t valid_steps = static_cast<std::size_t>(std::count(valid.begin(), valid.end(), true));
+  const std::size_t valid_steps =
+      static_cast<std::size_t>(std::count(valid.begin(), valid.end(), true));
   if (modes.empty() || valid_steps == 0) return std::nullopt;
   DisplacementErrors errors;
   errors.min_ade = std::numeric_limits<double>::infinity();

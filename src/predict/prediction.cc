@@ -10,16 +10,17 @@ std::vector<int> Prediction::Positives(double threshold) const {
   std::vector<int> indices;
   for (int i = 0; i < static_cast<int>(anchors.size()); ++i)
     if (anchors[i].occupancy > threshold) indices.push_back(i);
-  std::stable_sort(indices.begin(), indices.end(), [&](int a, int b) {
-    return anchors[a].occupancy > anchors[b].occupancy;
-  });
+  std::stable_sort(indices.begin(), indices.end(),
+                   [&](int a, int b) { return anchors[a].occupancy > anchors[b].occupancy; });
   return indices;
 }
 
 namespace {
 
 /// Millimetres are far below any prediction's accuracy; rounding keeps the file small.
-double Millimetres(double metres) { return std::round(metres * 1000.0) / 1000.0; }
+double Millimetres(double metres) {
+  return std::round(metres * 1000.0) / 1000.0;
+}
 
 nlohmann::json Point(const Vec2& p) {
   return nlohmann::json::array({Millimetres(p.x), Millimetres(p.y)});

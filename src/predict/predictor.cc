@@ -15,7 +15,9 @@ struct SceneFrame {
   double heading = 0.0;
   double c = 1.0, s = 0.0;
   SceneFrame(const Vec2& o, double h) : origin(o), heading(h), c(std::cos(h)), s(std::sin(h)) {}
-  Vec2 Point(double x, double y) const { return {origin.x + c * x - s * y, origin.y + s * x + c * y}; }
+  Vec2 Point(double x, double y) const {
+    return {origin.x + c * x - s * y, origin.y + s * x + c * y};
+  }
 };
 
 }  // namespace
@@ -28,7 +30,9 @@ LearnedPredictor::LearnedPredictor(const LearnedPredictorOptions& options) : opt
   trained_steps_ = loaded.step;
 }
 
-std::string LearnedPredictor::name() const { return model::VariantName(config_.variant); }
+std::string LearnedPredictor::name() const {
+  return model::VariantName(config_.variant);
+}
 
 Prediction LearnedPredictor::Predict(const Scene& scene, const Observation& observation) const {
   const model::SceneSample sample = model::MakeSceneSample(scene, observation, options_.features);
@@ -96,7 +100,9 @@ Prediction LearnedPredictor::Predict(const Scene& scene, const Observation& obse
   return prediction;
 }
 
-std::vector<std::string> PredictorNames() { return {"matchinformer", "sceneinformer"}; }
+std::vector<std::string> PredictorNames() {
+  return {"matchinformer", "sceneinformer"};
+}
 
 std::unique_ptr<Predictor> MakePredictor(const std::string& name, const PredictorOptions& options) {
   if (name == "matchinformer" || name == "sceneinformer") {

@@ -40,8 +40,8 @@ std::vector<LegendEntry> OccupancyLayer::Legend() const {
   return {{"occupancy 0 → 1", LegendSymbol::kGradient, ColorOf(0.0), std::nullopt, ColorOf(1.0)}};
 }
 
-TrajectoryLayer::TrajectoryLayer(std::vector<TrajectoryPath> paths, Color color,
-                                 std::string label, bool dashed)
+TrajectoryLayer::TrajectoryLayer(std::vector<TrajectoryPath> paths, Color color, std::string label,
+                                 bool dashed)
     : paths_(std::move(paths)), color_(color), label_(std::move(label)), dashed_(dashed) {}
 
 void TrajectoryLayer::Draw(Painter& painter) const {
@@ -54,7 +54,8 @@ void TrajectoryLayer::Draw(Painter& painter) const {
     painter.Polyline(path.points, line);
     painter.Circle(path.points.front(), 3.0, LengthUnit::kPixels, color_, Stroke{kWhite, 1.0});
     if (path.heading) {
-      const Vec2 tip = path.points.front() + Vec2{std::cos(*path.heading), std::sin(*path.heading)} * 2.0;
+      const Vec2 tip =
+          path.points.front() + Vec2{std::cos(*path.heading), std::sin(*path.heading)} * 2.0;
       painter.Polyline({path.points.front(), tip}, Stroke{color_, 2.0});
     }
   }

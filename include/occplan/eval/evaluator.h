@@ -34,9 +34,9 @@ struct EvaluationOptions {
 
 /// A model that was evaluated.
 struct EvaluatedModel {
-  std::string name;        ///< The checkpoint's file stem ("matchinformer-small").
-  std::string file;        ///< The checkpoint path.
-  std::string variant;     ///< "matchinformer" or "sceneinformer".
+  std::string name;     ///< The checkpoint's file stem ("matchinformer-small").
+  std::string file;     ///< The checkpoint path.
+  std::string variant;  ///< "matchinformer" or "sceneinformer".
   std::int64_t parameters = 0;
   std::int64_t trained_steps = 0;
 };

@@ -44,8 +44,8 @@ struct HiddenTruth {
 /// The outcome of one sample at one tolerance.
 struct OccupancyOutcome {
   Confusion confusion;
-  std::int64_t positives = 0;       ///< |P|.
-  std::int64_t hidden_agents = 0;   ///< |G|.
+  std::int64_t positives = 0;      ///< |P|.
+  std::int64_t hidden_agents = 0;  ///< |G|.
   /// Σ over hidden agents g of the positives within `duplicate_radius_m` of p_g that are
   /// matched to no agent at all (docs/evaluation.md: a positive that is another agent's match
   /// is a true positive, not a duplicate).
@@ -65,9 +65,9 @@ OccupancyOutcome MatchOccupancy(const std::vector<OccupancyAnchor>& anchors,
 
 /// minADE and minFDE of one agent over its predicted modes.
 struct DisplacementErrors {
-  double min_ade = 0.0;            ///< min over modes of the mean L2 over the valid steps [m].
-  std::optional<double> min_fde;   ///< min over modes of the L2 at the last step [m]; unset when
-                                   ///< the last step is not valid.
+  double min_ade = 0.0;           ///< min over modes of the mean L2 over the valid steps [m].
+  std::optional<double> min_fde;  ///< min over modes of the L2 at the last step [m]; unset when
+                                  ///< the last step is not valid.
 };
 
 /// `modes[m][t]` and `truth[t]` are positions at the same T future steps, `valid[t]` whether the

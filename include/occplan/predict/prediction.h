@@ -27,10 +27,10 @@ struct PredictedMode {
 
 /// The prediction at one anchor.
 struct AnchorPrediction {
-  Vec2 anchor;             ///< The query point [m], scene frame.
-  bool is_grid = false;    ///< A grid anchor (occluded area); else an observed agent's anchor.
+  Vec2 anchor;                 ///< The query point [m], scene frame.
+  bool is_grid = false;        ///< A grid anchor (occluded area); else an observed agent's anchor.
   int observation_index = -1;  ///< Index into Observation::anchors.
-  int track_index = -1;    ///< Observed-agent anchors: the observed track; -1 for grid anchors.
+  int track_index = -1;        ///< Observed-agent anchors: the observed track; -1 for grid anchors.
   /// Probability in [0, 1] that an agent is at this anchor (MatchInformer: 1 − p(no-class);
   /// SceneInformer: p(occupied)).
   double occupancy = 0.0;
@@ -40,17 +40,17 @@ struct AnchorPrediction {
   /// Whether the model predicts the agent's own position and heading (MatchInformer). When
   /// false, `position` is the anchor and `heading` 0.
   bool has_pose = false;
-  Vec2 position;         ///< Predicted agent centre [m], scene frame.
-  double heading = 0.0;  ///< Predicted heading [rad], scene frame, (-π, π].
+  Vec2 position;                     ///< Predicted agent centre [m], scene frame.
+  double heading = 0.0;              ///< Predicted heading [rad], scene frame, (-π, π].
   std::vector<PredictedMode> modes;  ///< Most likely first.
 };
 
 /// A model's prediction for one observation.
 struct Prediction {
-  std::string model;            ///< The model variant ("matchinformer" or "sceneinformer").
-  std::string scenario_id;      ///< Scene::scenario_id() of the observed scene.
-  int current_step = 0;         ///< The scene step predicted from.
-  double step_duration_s = 0.1; ///< Time between trajectory points [s].
+  std::string model;             ///< The model variant ("matchinformer" or "sceneinformer").
+  std::string scenario_id;       ///< Scene::scenario_id() of the observed scene.
+  int current_step = 0;          ///< The scene step predicted from.
+  double step_duration_s = 0.1;  ///< Time between trajectory points [s].
   std::vector<AnchorPrediction> anchors;  ///< In the model's anchor order (see the file comment).
 
   /// Indices into `anchors` with occupancy > `threshold`, most probable first.

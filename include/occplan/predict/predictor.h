@@ -60,7 +60,8 @@ class LearnedPredictor : public Predictor {
  private:
   LearnedPredictorOptions options_;
   model::ModelConfig config_;
-  mutable model::Informer network_{nullptr};  // forward() is not const in LibTorch; eval mode, no state
+  mutable model::Informer network_{
+      nullptr};  // forward() is not const in LibTorch; eval mode, no state
   std::int64_t trained_steps_ = 0;
 };
 
