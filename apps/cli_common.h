@@ -3,9 +3,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include <cctype>
 #include <cstdint>
-#include <filesystem>
 #include <initializer_list>
 #include <stdexcept>
 #include <string>
@@ -55,8 +53,7 @@ struct InputFlags {
 /// Throws std::runtime_error naming `path` unless its extension (any case) is one of `allowed`.
 inline void CheckOutputExtension(const std::string& path,
                                  std::initializer_list<const char*> allowed) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const std::string ext = LowerExtension(path);
   std::string list;
   for (const char* a : allowed) {
     if (ext == a) return;

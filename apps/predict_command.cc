@@ -90,9 +90,9 @@ int RunPredict(const PredictFlags& flags) {
   model::SetComputeThreads(flags.threads);
   model::TuneAllocatorForModel();
   const ObservationOptions observe = flags.observe.ToOptions();
-  PredictorOptions options;
-  options.learned.checkpoint = flags.model_path;
-  const LearnedPredictor predictor(options.learned);
+  LearnedPredictorOptions options;
+  options.checkpoint = flags.model_path;
+  const LearnedPredictor predictor(options);
   const Scene scene = LoadSceneInput(flags.input, flags.input_flags.options);
   const Observation obs = Observe(scene, observe, flags.observe.seed);
   const auto start = std::chrono::steady_clock::now();
@@ -119,17 +119,16 @@ int RunModelInfo(const std::vector<std::string>& files) {
               "parameters", "trained steps");
   for (const std::string& file : files) {
     const std::string ext = LowerExtension(file);
-    model::ModelConfig config;
     std::string steps = "-";
+    model::Informer network{nullptr};
     if (ext == ".yaml" || ext == ".yml") {
-      config = model::LoadModelConfigYaml(file);
+      network = model::Informer(model::LoadModelConfigYaml(file));
     } else {
       const train::InferenceModel loaded = train::LoadModelForInference(file);
-      config = loaded.config;
+      network = loaded.network;
       steps = std::to_string(loaded.step);
     }
-    torch::manual_seed(0);
-    const model::Informer network(config);
+    const model::ModelConfig& config = network->config();
     std::printf("%-46s %-14s %7lld %3lld+%-3lld %7lld %12lld %s\n", file.c_str(),
                 model::VariantName(config.variant).c_str(), static_cast<long long>(config.d_model),
                 static_cast<long long>(config.encoder_layers),

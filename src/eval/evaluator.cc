@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 
@@ -89,14 +90,18 @@ void ScoreBatch(const train::InferenceModel& model, const train::Batch& batch,
       hidden.push_back(
           {{gpos[b][g][0], gpos[b][g][1]}, label >= 0 && label < N ? index_in_a[label] : -1});
     }
-    for (std::size_t k = 0; k < options.tolerances_m.size(); ++k)
-      row->confusion[k] +=
-          MatchOccupancy(anchors, hidden, options.tolerances_m[k], options.threshold).confusion;
-    const OccupancyOutcome at2 = MatchOccupancy(anchors, hidden, 2.0, options.threshold);
-    row->confusion_2m += at2.confusion;
-    row->positives += at2.positives;
-    row->hidden_agents += at2.hidden_agents;
-    row->duplicates += at2.duplicates;
+    std::optional<OccupancyOutcome> at2;  // the 2 m matching, from the table when it has 2 m
+    for (std::size_t k = 0; k < options.tolerances_m.size(); ++k) {
+      OccupancyOutcome o =
+          MatchOccupancy(anchors, hidden, options.tolerances_m[k], options.threshold);
+      row->confusion[k] += o.confusion;
+      if (options.tolerances_m[k] == 2.0 && !at2) at2 = std::move(o);
+    }
+    if (!at2) at2 = MatchOccupancy(anchors, hidden, 2.0, options.threshold);
+    row->confusion_2m += at2->confusion;
+    row->positives += at2->positives;
+    row->hidden_agents += at2->hidden_agents;
+    row->duplicates += at2->duplicates;
 
     // Trajectories at the anchor the training assignment gives each agent.
     for (int64_t n = 0; n < N; ++n) {
@@ -182,53 +187,60 @@ EvaluationResult Evaluate(const std::vector<std::string>& checkpoints,
   // every batch computes the same way whatever the worker count.
   model::SetComputeThreads(1);
 
+  const std::size_t num_models = models.size();
   const std::int64_t total = static_cast<std::int64_t>(options.levels.size()) * options.samples *
-                             static_cast<std::int64_t>(models.size());
+                             static_cast<std::int64_t>(num_models);
+  const int batches = (options.samples + options.batch_size - 1) / options.batch_size;
+  LevelResult blank;
+  blank.tolerances_m = options.tolerances_m;
+  blank.confusion.assign(options.tolerances_m.size(), Confusion{});
+  std::vector<std::vector<LevelResult>> rows(num_models);  // [model][level]
   std::int64_t done = 0;
   std::mutex progress_mutex;
-  for (std::size_t mi = 0; mi < models.size(); ++mi) {
-    for (double level : options.levels) {
-      train::DataOptions data = options.data;
-      data.occlusion_levels = {level};
-      const train::SampleSource source(options.split, data);
-      const int batches = (options.samples + options.batch_size - 1) / options.batch_size;
-      LevelResult blank;
-      blank.tolerances_m = options.tolerances_m;
-      blank.confusion.assign(options.tolerances_m.size(), Confusion{});
-      std::vector<LevelResult> per_batch(static_cast<std::size_t>(batches), blank);
-      std::atomic<int> next{0};
-      std::exception_ptr failure;
-      std::mutex failure_mutex;
-      const auto work = [&] {
-        for (int k = next++; k < batches; k = next++) {
-          try {
-            const int first = k * options.batch_size;
-            const int size = std::min(options.batch_size, options.samples - first);
-            const train::Batch batch = train::MakeBatch(source, first, size, 1);
-            ScoreBatch(models[mi], batch, options, &per_batch[k]);
-            const std::lock_guard<std::mutex> lock(progress_mutex);
-            done += size;
-            if (options.progress) options.progress(done, total);
-          } catch (...) {
-            const std::lock_guard<std::mutex> lock(failure_mutex);
-            if (!failure) failure = std::current_exception();
-            next = batches;
-          }
+  for (double level : options.levels) {
+    train::DataOptions data = options.data;
+    data.occlusion_levels = {level};
+    const train::SampleSource source(options.split, data);
+    // [model][batch]: each batch is made once and scored by every model.
+    std::vector<std::vector<LevelResult>> per_batch(
+        num_models, std::vector<LevelResult>(static_cast<std::size_t>(batches), blank));
+    std::atomic<int> next{0};
+    std::exception_ptr failure;
+    std::mutex failure_mutex;
+    const auto work = [&] {
+      for (int k = next++; k < batches; k = next++) {
+        try {
+          const int first = k * options.batch_size;
+          const int size = std::min(options.batch_size, options.samples - first);
+          const train::Batch batch = train::MakeBatch(source, first, size, 1);
+          for (std::size_t mi = 0; mi < num_models; ++mi)
+            ScoreBatch(models[mi], batch, options, &per_batch[mi][k]);
+          const std::lock_guard<std::mutex> lock(progress_mutex);
+          done += static_cast<std::int64_t>(size) * static_cast<std::int64_t>(num_models);
+          if (options.progress) options.progress(done, total);
+        } catch (...) {
+          const std::lock_guard<std::mutex> lock(failure_mutex);
+          if (!failure) failure = std::current_exception();
+          next = batches;
         }
-      };
-      std::vector<std::thread> workers;
-      for (int t = 1; t < options.threads; ++t) workers.emplace_back(work);
-      work();
-      for (std::thread& w : workers) w.join();
-      if (failure) std::rethrow_exception(failure);
+      }
+    };
+    std::vector<std::thread> workers;
+    for (int t = 1; t < options.threads; ++t) workers.emplace_back(work);
+    work();
+    for (std::thread& w : workers) w.join();
+    if (failure) std::rethrow_exception(failure);
+    for (std::size_t mi = 0; mi < num_models; ++mi) {
       LevelResult row = blank;
       row.model = result.models[mi].name;
       row.level = level;
       row.samples = options.samples;
-      for (const LevelResult& part : per_batch) Add(&row, part);  // batch order: deterministic
-      result.rows.push_back(row);
+      for (const LevelResult& part : per_batch[mi]) Add(&row, part);  // batch order: deterministic
+      rows[mi].push_back(std::move(row));
     }
   }
+  for (std::vector<LevelResult>& of_model : rows)  // model-major, as documented
+    for (LevelResult& row : of_model) result.rows.push_back(std::move(row));
   return result;
 }
 

@@ -29,10 +29,14 @@ TargetBatch TargetBatch::To(const torch::Device& device) const {
   return out;
 }
 
+torch::Tensor OccupancyFromClassProbabilities(const torch::Tensor& probabilities) {
+  const std::int64_t classes = probabilities.size(-1);
+  if (classes == 2) return probabilities.select(-1, 1);
+  return 1.0 - probabilities.select(-1, classes - 1);
+}
+
 torch::Tensor ModelOutput::OccupancyProbability() const {
-  const torch::Tensor p = torch::softmax(class_logits, -1);
-  if (class_logits.size(-1) == 2) return p.select(-1, 1);
-  return 1.0 - p.select(-1, class_logits.size(-1) - 1);
+  return OccupancyFromClassProbabilities(torch::softmax(class_logits, -1));
 }
 
 }  // namespace occplan::model

@@ -168,9 +168,11 @@ std::pair<torch::Tensor, torch::Tensor> InformerImpl::EncodeScene(const SceneBat
   const int64_t agents = b.agent_features.size(1);
   const int64_t d = config_.d_model;
 
-  // Agents: one MLP per type on the flattened history, real agents only.
-  const torch::Tensor history = ZeroWhereNot(b.agent_features, b.agent_mask)
-                                    .reshape({batch * agents, kHistorySteps * kAgentStepFeatures});
+  // Agents: one MLP per type on the flattened history, real agents only. Padding may hold
+  // anything (NaN included): only masked copies reach any layer, or weight gradients turn NaN.
+  const torch::Tensor real_agents = ZeroWhereNot(b.agent_features, b.agent_mask);
+  const torch::Tensor history =
+      real_agents.reshape({batch * agents, kHistorySteps * kAgentStepFeatures});
   const torch::Tensor type = b.agent_type.reshape({-1});
   const torch::Tensor real_agent = b.agent_mask.reshape({-1});
   torch::Tensor agent_tokens = torch::zeros({batch * agents, d}, history.options());
@@ -182,6 +184,17 @@ std::pair<torch::Tensor, torch::Tensor> InformerImpl::EncodeScene(const SceneBat
         agent_tokens.index_copy(0, rows, agent_mlps_[t]->forward(history.index_select(0, rows)));
   }
   agent_tokens = agent_tokens.reshape({batch, agents, d});
+  if (config_.memory_position_encoding) {
+    // The position code of the last observed centre (the current one when observed now).
+    const torch::Tensor valid = real_agents.select(-1, kAgentValid);  // [B, A, H]
+    const torch::Tensor order =
+        torch::arange(1, kHistorySteps + 1, valid.options()).expand_as(valid);
+    const torch::Tensor last = (valid * order).argmax(-1, /*keepdim=*/true);  // [B, A, 1]
+    const torch::Tensor xy = real_agents.slice(-1, kAgentX, kAgentY + 1);   // [B, A, H, 2]
+    const torch::Tensor agent_xy =
+        xy.gather(2, last.unsqueeze(-1).expand({batch, agents, 1, 2})).squeeze(2);
+    agent_tokens = agent_tokens + ZeroWhereNot(anchor_mlp_->forward(agent_xy), b.agent_mask);
+  }
 
   // Polylines: per-point layers, masked max-pool over points, then the pooled layers.
   const int64_t polylines = b.map_features.size(1);
@@ -197,27 +210,11 @@ std::pair<torch::Tensor, torch::Tensor> InformerImpl::EncodeScene(const SceneBat
     const torch::Tensor has_points = b.map_point_mask.any(2).logical_and(b.map_mask);
     pooled = torch::where(has_points.unsqueeze(-1), pooled, torch::zeros_like(pooled));
     polyline_tokens = ZeroWhereNot(polyline_pooled_mlp_->forward(pooled), b.map_mask);
-  }
-
-  if (config_.memory_position_encoding) {
-    // Agents: the last observed centre (the current one when observed now).
-    // From masked copies: padding may hold anything (NaN included) and must not reach the
-    // anchor MLP, whose weight gradients would otherwise turn NaN.
-    const torch::Tensor features = ZeroWhereNot(b.agent_features, b.agent_mask);
-    const torch::Tensor valid = features.select(-1, kAgentValid);  // [B, A, H]
-    const torch::Tensor order =
-        torch::arange(1, kHistorySteps + 1, valid.options()).expand_as(valid);
-    const torch::Tensor last = (valid * order).argmax(-1, /*keepdim=*/true);  // [B, A, 1]
-    const torch::Tensor xy = features.slice(-1, kAgentX, kAgentY + 1);  // [B, A, H, 2]
-    const torch::Tensor agent_xy =
-        xy.gather(2, last.unsqueeze(-1).expand({batch, agents, 1, 2})).squeeze(2);
-    agent_tokens = agent_tokens + ZeroWhereNot(anchor_mlp_->forward(agent_xy), b.agent_mask);
-    if (polylines > 0 && b.map_features.size(2) > 0) {
-      // Polylines: the mean of their real points.
-      const torch::Tensor real_points = ZeroWhereNot(b.map_features, b.map_point_mask);
-      const torch::Tensor point_mask = b.map_point_mask.unsqueeze(-1).to(b.map_features.dtype());
-      const torch::Tensor sum = real_points.slice(-1, kMapX, kMapY + 1).sum(2);
-      const torch::Tensor mean = sum / point_mask.sum(2).clamp_min(1.0);
+    if (config_.memory_position_encoding) {
+      // The position code of the mean of the real points.
+      const torch::Tensor point_mask = b.map_point_mask.unsqueeze(-1).to(points.dtype());
+      const torch::Tensor mean =
+          points.slice(-1, kMapX, kMapY + 1).sum(2) / point_mask.sum(2).clamp_min(1.0);
       polyline_tokens = polyline_tokens + ZeroWhereNot(anchor_mlp_->forward(mean), b.map_mask);
     }
   }

@@ -43,9 +43,7 @@ Prediction LearnedPredictor::Predict(const Scene& scene, const Observation& obse
   const bool matchinformer = config_.variant == model::Variant::kMatchInformer;
   // Probabilities in double precision, so that each distribution sums to 1 to ~1e-15.
   const torch::Tensor class_p = torch::softmax(out.class_logits[0].to(torch::kFloat64), -1);
-  const torch::Tensor occupancy =
-      (matchinformer ? 1.0 - class_p.select(-1, model::kNoClass) : class_p.select(-1, 1))
-          .contiguous();
+  const torch::Tensor occupancy = model::OccupancyFromClassProbabilities(class_p).contiguous();
   const torch::Tensor position = out.position[0].to(torch::kFloat64).contiguous();
   const torch::Tensor heading = out.heading[0].to(torch::kFloat64).contiguous();
   const torch::Tensor trajectories = out.trajectories[0].to(torch::kFloat64).contiguous();

@@ -75,4 +75,8 @@ struct ModelOutput {
   torch::Tensor OccupancyProbability() const;
 };
 
+/// The occupancy rule of ModelOutput::OccupancyProbability on class probabilities [..., C]
+/// (softmax of `class_logits`, any dtype): p(occupied) for C = 2, else 1 − p(no-class, last).
+torch::Tensor OccupancyFromClassProbabilities(const torch::Tensor& probabilities);
+
 }  // namespace occplan::model
