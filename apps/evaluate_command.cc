@@ -15,6 +15,7 @@
 
 #include "occplan/eval/evaluator.h"
 #include "occplan/model/informer.h"
+#include "occplan/render/chart.h"
 #include "occplan/scene/atomic_file.h"
 
 namespace occplan::cli {
@@ -27,6 +28,7 @@ struct EvaluateFlags {
   double threshold = 0.5;
   int threads = 1;
   std::vector<std::string> womd;
+  std::string split = "test";
   std::string out_dir;
   std::string command_line;
 };
@@ -42,7 +44,7 @@ std::string Cell(double v, int digits = 3) {
 nlohmann::json ResultsJson(const eval::EvaluationResult& r, const EvaluateFlags& f) {
   nlohmann::json j;
   j["command"] = f.command_line;
-  j["split"] = "test";
+  j["split"] = f.split;
   j["samples_per_level"] = f.samples;
   j["threshold"] = f.threshold;
   j["data"] = f.womd.empty() ? nlohmann::json("generated") : nlohmann::json(f.womd);
@@ -111,8 +113,10 @@ std::string ResultsCsv(const eval::EvaluationResult& r) {
 std::string ResultsMarkdown(const eval::EvaluationResult& r, const EvaluateFlags& f) {
   std::ostringstream md;
   md << "# Evaluation\n\n`" << f.command_line << "`\n\n"
-     << f.samples << " test-split samples per occlusion level, the same for every model; "
+     << f.samples << " " << f.split
+     << "-split samples per occlusion level, the same for every model; "
      << "threshold " << f.threshold << ". Definitions: docs/evaluation.md.\n\n";
+  md << "Plots: mcc_2m_by_level.png, mcc_by_distance.png, positives_per_hidden.png.\n\n";
   md << "| model | file | variant | parameters | trained steps |\n|---|---|---|---|---|\n";
   for (const eval::EvaluatedModel& m : r.models)
     md << "| " << m.name << " | " << m.file << " | " << m.variant << " | " << m.parameters << " | "
@@ -148,6 +152,59 @@ std::string ResultsMarkdown(const eval::EvaluationResult& r, const EvaluateFlags
   return md.str();
 }
 
+/// The three plots: MCC@2m by level, MCC against d (confusions pooled over the levels),
+/// positives per hidden agent by level. Returns the file names written into `dir`.
+std::vector<std::string> WritePlots(const eval::EvaluationResult& r, double threshold,
+                                    const std::string& dir) {
+  Chart by_level, by_distance, positives;
+  by_level.title = "MCC@2m in the occluded area";
+  by_level.x_label = "occlusion level [%]";
+  by_level.y_label = "MCC@2m";
+  by_distance.title = "MCC@d, all occlusion levels pooled";
+  by_distance.x_label = "matching distance d [m]";
+  by_distance.y_label = "MCC@d";
+  positives.kind = ChartKind::kBars;
+  positives.title =
+      "Predicted positives per hidden agent (threshold " + fmt::format("{:g}", threshold) + ")";
+  positives.x_label = "occlusion level";
+  positives.y_label = "positives / hidden agent";
+  for (const eval::EvaluatedModel& m : r.models) {
+    ChartSeries level_series{m.name, {}, {}, std::nullopt};
+    ChartSeries positive_series{m.name, {}, {}, std::nullopt};
+    std::vector<eval::Confusion> pooled;
+    for (const eval::LevelResult& row : r.rows) {
+      if (row.model != m.name) continue;
+      level_series.x.push_back(100.0 * row.level);
+      level_series.y.push_back(row.confusion_2m.Mcc());
+      positive_series.y.push_back(row.PositivesPerHidden());
+      if (pooled.empty()) pooled.resize(row.confusion.size());
+      for (std::size_t k = 0; k < row.confusion.size(); ++k) {
+        pooled[k].tp += row.confusion[k].tp;
+        pooled[k].fp += row.confusion[k].fp;
+        pooled[k].fn += row.confusion[k].fn;
+        pooled[k].tn += row.confusion[k].tn;
+      }
+      if (positives.series.empty())
+        positives.categories.push_back(fmt::format("{:g} %", 100.0 * row.level));
+    }
+    ChartSeries distance_series{m.name, {}, {}, std::nullopt};
+    const std::vector<double>& d = r.rows.front().tolerances_m;
+    for (std::size_t k = 0; k < pooled.size(); ++k) {
+      distance_series.x.push_back(d[k]);
+      distance_series.y.push_back(pooled[k].Mcc());
+    }
+    by_level.series.push_back(level_series);
+    by_distance.series.push_back(distance_series);
+    positives.series.push_back(positive_series);
+  }
+  const std::vector<std::string> names = {"mcc_2m_by_level.png", "mcc_by_distance.png",
+                                          "positives_per_hidden.png"};
+  MakeChartPicture(by_level).Save(dir + names[0]);
+  MakeChartPicture(by_distance).Save(dir + names[1]);
+  MakeChartPicture(positives).Save(dir + names[2]);
+  return names;
+}
+
 int RunEvaluate(const EvaluateFlags& flags) {
   if (flags.out_dir.empty()) throw std::runtime_error("evaluate: --out DIR is required");
   eval::EvaluationOptions options;
@@ -155,6 +212,7 @@ int RunEvaluate(const EvaluateFlags& flags) {
   options.samples = flags.samples;
   options.threshold = flags.threshold;
   options.threads = flags.threads;
+  options.split = flags.split == "validation" ? train::Split::kValidation : train::Split::kTest;
   if (!flags.womd.empty()) {
     options.data.source = train::DataOptions::Source::kWomd;
     options.data.womd_files = flags.womd;
@@ -183,8 +241,11 @@ int RunEvaluate(const EvaluateFlags& flags) {
   WriteFileAtomically(dir + "results.csv", ResultsCsv(result));
   const std::string md = ResultsMarkdown(result, flags);
   WriteFileAtomically(dir + "results.md", md);
-  std::printf("%s\nwrote %sresults.md, %sresults.csv, %sresults.json\n", md.c_str(), dir.c_str(),
-              dir.c_str(), dir.c_str());
+  std::string plots;
+  for (const std::string& name : WritePlots(result, flags.threshold, dir))
+    plots += ", " + dir + name;
+  std::printf("%s\nwrote %sresults.md, %sresults.csv, %sresults.json%s\n", md.c_str(), dir.c_str(),
+              dir.c_str(), dir.c_str(), plots.c_str());
   return 0;
 }
 
@@ -209,6 +270,11 @@ CLI::App* AddEvaluateCommand(CLI::App& app, std::function<int()>* handler) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_option("--womd", flags->womd, "Evaluate on WOMD shards (files or globs) instead");
+  cmd->add_option("--split", flags->split,
+                  "Which held-out seeds: test (for reporting) or validation (for choosing "
+                  "between models or settings)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"test", "validation"}));
   cmd->add_option("--out", flags->out_dir, "Output directory")->required();
   cmd->callback([flags, handler] {
     flags->command_line = "occplan evaluate";
@@ -218,6 +284,7 @@ CLI::App* AddEvaluateCommand(CLI::App& app, std::function<int()>* handler) {
     flags->command_line += fmt::format(" --levels {} --samples {} --threshold {:g} --threads {}",
                                        levels, flags->samples, flags->threshold, flags->threads);
     for (const std::string& w : flags->womd) flags->command_line += " --womd '" + w + "'";
+    if (flags->split != "test") flags->command_line += " --split " + flags->split;
     flags->command_line += " --out " + flags->out_dir;
     *handler = [flags] { return RunEvaluate(*flags); };
   });

@@ -9,6 +9,7 @@
 #include "occplan/eval/evaluator.h"
 #include "occplan/model/config.h"
 #include "occplan/model/informer.h"
+#include "occplan/render/picture.h"
 #include "occplan/train/checkpoint.h"
 #include "test_utils.h"
 
@@ -120,12 +121,35 @@ TEST(EvaluateCliTest, WritesTheDocumentedFilesAndRefusesBadLevels) {
   for (const char* d : {"0", "1", "2", "3", "4"}) EXPECT_TRUE(j["rows"][0]["mcc"].contains(d)) << d;
   EXPECT_NE(testing::ReadFile(dir + "/ev/results.md").find("MCC@2 m"), std::string::npos);
   EXPECT_NE(testing::ReadFile(dir + "/ev/results.csv").find("mcc_2m"), std::string::npos);
+  for (const char* plot :
+       {"mcc_2m_by_level.png", "mcc_by_distance.png", "positives_per_hidden.png"}) {
+    const RasterImage image = DecodePng(testing::ReadFile(dir + "/ev/" + plot));
+    EXPECT_EQ(image.width, 900) << plot;
+    EXPECT_EQ(image.height, 520) << plot;
+  }
 
   r = testing::RunCli({"evaluate", "--model", model, "--levels", "0.5,1.2", "--out", dir + "/bad"});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.err, HasSubstr("1.2"));
   EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir + "/bad/results.json"));
+
+  // The validation split is other scenes than the test split.
+  r = testing::RunCli({"evaluate", "--model", model, "--levels", "0.5", "--samples", "4", "--split",
+                       "validation", "--out", dir + "/val"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto v = nlohmann::json::parse(testing::ReadFile(dir + "/val/results.json"));
+  EXPECT_EQ(v["split"], "validation");
+  EXPECT_EQ(j["split"], "test");
+  EXPECT_NE(v["rows"][0]["hidden_agents"], j["rows"][0]["hidden_agents"]);
+
+  r = testing::RunCli({"evaluate", "--model", model, "--samples", "0", "--out", dir + "/zero"});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.err, HasSubstr("--samples"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/zero/results.json"));
+  r = testing::RunCli({"evaluate", "--model", dir + "/nope.pt", "--out", dir + "/none"});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.err, HasSubstr("nope.pt"));
 }
 
 }  // namespace

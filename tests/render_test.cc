@@ -8,6 +8,7 @@
 #include <limits>
 #include <memory>
 
+#include "occplan/render/chart.h"
 #include "occplan/render/layers.h"
 #include "occplan/render/painter.h"
 #include "occplan/render/picture.h"
@@ -477,6 +478,78 @@ TEST_F(RenderTest, ExamplePicture) {
   const std::string path = target ? target : testing::TempDir() + "/example-scene.png";
   picture.Save(path);
   EXPECT_EQ(DecodePng(testing::ReadFile(path)).width, 1200);
+}
+
+TEST(ChartTest, NiceTicksAreRoundAndCoverTheRange) {
+  EXPECT_THAT(NiceTicks(0.0, 1.0),
+              ::testing::Pointwise(::testing::DoubleNear(1e-12),
+                                   std::vector<double>{0, 0.2, 0.4, 0.6, 0.8, 1.0}));
+  const std::vector<double> t = NiceTicks(0.283, 0.355);
+  EXPECT_NEAR(t.front(), 0.28, 1e-12);
+  EXPECT_NEAR(t.back(), 0.36, 1e-12);
+  EXPECT_NEAR(t[1] - t[0], 0.02, 1e-12);
+  const std::vector<double> flat = NiceTicks(3.0, 3.0);  // Widened, still covers 3.
+  ASSERT_GE(flat.size(), 2u);
+  EXPECT_LT(flat.front(), 3.0);
+  EXPECT_GT(flat.back(), 3.0);
+  EXPECT_THROW(NiceTicks(0.0, std::numeric_limits<double>::infinity()), std::invalid_argument);
+}
+
+TEST(ChartTest, ValidationNamesTheSeriesAndField) {
+  Chart chart;
+  EXPECT_THROW(ValidateChart(chart), std::invalid_argument);  // No series.
+  chart.series.push_back({"mi", {0.0, 1.0}, {0.5}, std::nullopt});
+  try {
+    ValidateChart(chart);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("'mi'"));
+  }
+  chart.kind = ChartKind::kBars;
+  chart.categories = {"0 %", "50 %"};
+  EXPECT_THROW(ValidateChart(chart), std::invalid_argument);  // 1 value for 2 categories.
+  chart.series[0].y = {0.5, 0.25};
+  EXPECT_NO_THROW(ValidateChart(chart));
+  chart.y_min = 1.0;
+  chart.y_max = 0.0;
+  EXPECT_THROW(ValidateChart(chart), std::invalid_argument);
+}
+
+TEST(ChartTest, BarsAreDrawnWhereTheirValuesSay) {
+  const Color teal = Color::Rgb(0, 137, 123);
+  Chart chart;
+  chart.kind = ChartKind::kBars;
+  chart.categories = {"a", "b"};
+  chart.series.push_back({"s", {}, {1.0, 0.0}, teal});
+  chart.y_min = 0.0;
+  chart.y_max = 1.0;
+  const RasterImage image = MakeChartPicture(chart).Rasterize();
+  ASSERT_EQ(image.width, 900);
+  auto is_teal = [&](int x, int y) {
+    const Color c = image.At(x, y);
+    return std::fabs(c.r - teal.r) < 0.02 && std::fabs(c.g - teal.g) < 0.02 &&
+           std::fabs(c.b - teal.b) < 0.02;
+  };
+  // Half-way up the plot: the full bar of "a" is in the left half, "b" (value 0) has none.
+  const int row = 290;
+  int left = 0, right = 0;
+  for (int x = 100; x < 350; ++x) left += is_teal(x, row);
+  for (int x = 420; x < 680; ++x) right += is_teal(x, row);
+  EXPECT_GT(left, 50);
+  EXPECT_EQ(right, 0);
+}
+
+TEST(ChartTest, LinesSkipMissingValuesAndSaveAsPng) {
+  Chart chart;
+  chart.title = "MCC";
+  chart.series.push_back(
+      {"a", {0, 25, 50, 75, 100}, {0.3, std::nan(""), 0.32, 0.31, 0.3}, std::nullopt});
+  chart.series.push_back({"b", {0, 50, 100}, {0.2, 0.25, 0.22}, std::nullopt});
+  const std::string path = testing::TempDir() + "/chart.png";
+  MakeChartPicture(chart).Save(path);
+  const RasterImage image = DecodePng(testing::ReadFile(path));
+  EXPECT_EQ(image.width, 900);
+  EXPECT_EQ(image.height, 520);
 }
 
 }  // namespace
