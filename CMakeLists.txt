@@ -89,9 +89,14 @@ occplan_add_module(train DEPENDS occplan_model occplan_matching occplan_scenario
                    PRIVATE_DEPENDS yaml-cpp)
 # The paper's metrics, and the evaluator that runs trained models over test samples.
 occplan_add_module(eval DEPENDS occplan_scene occplan_matching occplan_train)
+occplan_add_module(collision DEPENDS occplan_scene PRIVATE_DEPENDS fcl)
 # The Predictor seam and the learned predictors behind it.
 occplan_add_module(predict DEPENDS occplan_model occplan_train
                    PRIVATE_DEPENDS nlohmann_json::nlohmann_json)
+# The planning stack: hypotheses → collision world → OMPL sampler → Ipopt / NLopt refinement.
+occplan_add_module(planners DEPENDS occplan_scene occplan_perception occplan_collision
+                   occplan_predict PRIVATE_DEPENDS occplan_ompl PkgConfig::IPOPT NLopt::nlopt
+                   nlohmann_json::nlohmann_json)
 
 # The umbrella target users link: occplan::occplan.
 add_library(occplan INTERFACE)
