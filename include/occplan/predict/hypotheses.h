@@ -1,0 +1,169 @@
+// The HypothesisSet: the agents a planner must avoid, with where they may go.
+//
+// This is the contract between prediction and planning (docs/hypotheses.md). Every predictor
+// behind the HypothesisPredictor seam (hypothesis_predictor.h) produces one: the observed agents
+// and the hypothetical ones (agents that may stand in the occluded area), each with an existence
+// probability, a box and a few trajectory modes. Positions are in metres and headings in radians
+// (CCW from +x) in the SCENE frame of the observed Scene; mode times are seconds after the
+// scene's current step. This header needs no LibTorch.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "occplan/perception/observation.h"
+#include "occplan/predict/prediction.h"
+#include "occplan/scene/geometry.h"
+#include "occplan/scene/scene.h"
+
+namespace occplan {
+
+/// Trajectory points per mode: 4 s at 10 Hz, the learned models' horizon (model::kFutureSteps).
+inline constexpr int kHypothesisSteps = 40;
+/// Time between trajectory points [s].
+inline constexpr double kHypothesisStepSeconds = 0.1;
+
+/// One way a hypothetical agent may move.
+struct HypothesisMode {
+  /// Probability of this mode given that the agent exists, in [0, 1]; a hypothesis's modes
+  /// sum to 1.
+  double probability = 1.0;
+  /// Box centre at 0.1 s, 0.2 s, ..., 4.0 s after the current step (kHypothesisSteps) [m],
+  /// scene frame.
+  std::vector<Vec2> positions;
+  /// Box heading at the same times [rad], CCW from +x, scene frame (kHypothesisSteps).
+  std::vector<double> headings;
+};
+
+/// One agent, observed or hypothetical, that the planner must keep clear of.
+struct Hypothesis {
+  AgentType type = AgentType::kVehicle;  ///< The agent's class.
+  /// Probability in [0, 1] that the agent exists (1 for observed agents).
+  double existence_probability = 1.0;
+  Vec2 position;          ///< Box centre now [m], scene frame.
+  double heading = 0.0;   ///< Box heading now [rad], CCW from +x, scene frame.
+  double length_m = 4.5;  ///< Box extent along the heading [m], > 0.
+  double width_m = 1.9;   ///< Box extent across the heading [m], > 0.
+  /// True for an agent that stands for something in the occluded area (a planner-load
+  /// "hidden hypothesis"); false for an agent the ego observes now.
+  bool hidden = false;
+  /// The Scene track this hypothesis stands for: the observed agent's, or (oracle) the true
+  /// hidden agent's; -1 when it stands for no known track (learned and worst-case phantoms).
+  int track_index = -1;
+  /// Trajectory modes, most likely first; at least one.
+  std::vector<HypothesisMode> modes;
+};
+
+/// Everything a predictor hands to the planner for one planning cycle.
+struct HypothesisSet {
+  std::string predictor;    ///< The predictor's registered name ("oracle", "matchinformer", ...).
+  std::string scenario_id;  ///< Scene::scenario_id() of the observed scene.
+  int current_step = 0;     ///< The scene step predicted from (>= 0).
+  /// Time between trajectory points [s] (kHypothesisStepSeconds), > 0.
+  double step_duration_s = kHypothesisStepSeconds;
+  /// Observed agents first (in Observation::observed_agents order), then hidden ones.
+  std::vector<Hypothesis> hypotheses;
+
+  /// Hypotheses with `hidden` set (metrics.md: hidden_hypotheses).
+  int HiddenCount() const;
+  /// Sum over hypotheses of their modes (metrics.md: trajectories).
+  int TrajectoryCount() const;
+};
+
+/// How hypotheses are made from predictions, and the boxes of agents whose size is unknown.
+struct HypothesisOptions {
+  /// Grid anchors become hidden hypotheses when their occupancy is > this, in [0, 1]
+  /// (metrics.md's tau).
+  double existence_threshold = 0.5;
+  /// Modes less likely than this are dropped, in [0, 1); the most likely mode is always kept and
+  /// the kept modes are renormalised to sum to 1.
+  double mode_probability_floor = 0.05;
+  /// A mode step shorter than this keeps the previous step's heading [m], >= 0 (below it the
+  /// direction of a displacement is noise: 0.01 m per 0.1 s step is 0.1 m/s).
+  double min_heading_displacement_m = 0.01;
+  /// Class of hidden hypotheses from a model without a class head (SceneInformer). Vehicle by
+  /// default: the vehicle box contains the pedestrian and cyclist boxes centred on it, so it
+  /// keeps the planner clear of any class that may stand there.
+  AgentType class_without_class_head = AgentType::kVehicle;
+  double vehicle_length_m = 4.5;     ///< Box of a vehicle whose size is unknown [m], > 0.
+  double vehicle_width_m = 1.9;      ///< [m], > 0.
+  double pedestrian_length_m = 0.6;  ///< Box of a pedestrian whose size is unknown [m], > 0.
+  double pedestrian_width_m = 0.6;   ///< [m], > 0.
+  double cyclist_length_m = 1.8;     ///< Box of a cyclist whose size is unknown [m], > 0.
+  double cyclist_width_m = 0.6;      ///< [m], > 0.
+  double other_length_m = 1.0;       ///< Box of an "other" agent whose size is unknown [m], > 0.
+  double other_width_m = 1.0;        ///< [m], > 0.
+};
+
+/// Throws std::invalid_argument naming the field and its value when an option is out of range
+/// (see each field) or not finite.
+void ValidateHypothesisOptions(const HypothesisOptions& options);
+
+/// The default box (length, width) [m] of `type` from `options`.
+void DefaultBoxSize(const HypothesisOptions& options, AgentType type, double* length_m,
+                    double* width_m);
+
+/// Headings along a trajectory: step k's heading is the direction from point k-1 to point k
+/// (point -1 being `start`), or step k-1's heading when that displacement is shorter than
+/// `min_displacement_m` (step -1's heading being `start_heading`). Radians in (-pi, pi].
+std::vector<double> HeadingsFromDisplacements(const Vec2& start, double start_heading,
+                                              const std::vector<Vec2>& positions,
+                                              double min_displacement_m);
+
+/// One mode (probability 1) moving from `position` at constant `velocity` [m/s] for
+/// kHypothesisSteps steps of kHypothesisStepSeconds; headings by HeadingsFromDisplacements.
+HypothesisMode ConstantVelocityMode(const Vec2& position, double heading, const Vec2& velocity,
+                                    const HypothesisOptions& options);
+
+/// Velocity [m/s] of observed track `track_index` now: the current state's velocity field when
+/// it is not exactly zero, otherwise the displacement between its last two observed states over
+/// the time between them (sources that leave velocities at zero), otherwise zero.
+Vec2 ObservedVelocity(const Scene& scene, const Observation& observation, int track_index);
+
+/// The observed agent `track_index` (one of Observation::observed_agents) as a hypothesis:
+/// existence 1, box and pose from its current observed state, one constant-velocity mode.
+Hypothesis ObservedConstantVelocityHypothesis(const Scene& scene, const Observation& observation,
+                                              int track_index, const HypothesisOptions& options);
+
+/// Throws std::invalid_argument when `observation` cannot be an observation of `scene` (other
+/// track count, current step or history window).
+void CheckObservationOfScene(const Scene& scene, const Observation& observation);
+
+/// A learned model's Prediction as hypotheses (docs/hypotheses.md, "From a Prediction"):
+///   - every observed agent (Observation::observed_agents) with existence 1, its box and pose
+///     from its current observed state, and the modes of its observed-agent anchor when the
+///     prediction has one (else one constant-velocity mode);
+///   - every grid anchor with occupancy > existence_threshold as a hidden hypothesis, most
+///     probable first: existence = occupancy, class = argmax of class_given_occupied (ties to
+///     vehicle, then pedestrian) or class_without_class_head, box = the class default, pose = the
+///     predicted position and heading when the model has a pose head, else the anchor and the
+///     direction of the first mode's first move;
+///   - modes below mode_probability_floor dropped (the most likely kept), the rest renormalised;
+///     headings by HeadingsFromDisplacements.
+/// Throws std::invalid_argument when the prediction is not of this scene and observation (its
+/// scenario id or step differ, a track index is out of range) or a mode has other than
+/// kHypothesisSteps points; and for options out of range.
+HypothesisSet HypothesesFromPrediction(const Prediction& prediction, const Scene& scene,
+                                       const Observation& observation,
+                                       const HypothesisOptions& options);
+
+/// Checks every documented rule of a set (finite values, probabilities in [0, 1], modes that
+/// sum to 1 within 1e-6, positive box sizes, kHypothesisSteps positions and headings per mode,
+/// at least one mode, track_index >= -1, current_step >= 0, step_duration_s > 0). Throws
+/// std::invalid_argument "<source_name>: <path> = <value> <rule>", e.g.
+/// "plan.json: hypotheses[2].modes[0].probability = 1.5 is outside [0, 1]".
+void ValidateHypothesisSet(const HypothesisSet& set,
+                           const std::string& source_name = "hypothesis set");
+
+/// The set as one JSON object (docs/hypotheses.md gives the schema); doubles are written so
+/// that HypothesisSetFromJson reads back exactly the same values. Validates first (throws as
+/// ValidateHypothesisSet: JSON cannot hold NaN or infinity).
+std::string HypothesisSetToJson(const HypothesisSet& set);
+
+/// Reads a set written by HypothesisSetToJson. Strict: throws std::invalid_argument, one line
+/// naming `source_name`, the JSON path and the value, for text that is not JSON, a missing or
+/// unknown field, a value of the wrong type, an unknown agent type, or any rule of
+/// ValidateHypothesisSet broken.
+HypothesisSet HypothesisSetFromJson(const std::string& text, const std::string& source_name);
+
+}  // namespace occplan
