@@ -1,0 +1,300 @@
+// The Ipopt backend: the refinement NLP as an Ipopt::TNLP with the exact Hessian of the
+// Lagrangian, started from the warm start (warm_start_init_point), adaptive barrier update.
+#include <chrono>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <IpIpoptApplication.hpp>
+#include <IpRegOptions.hpp>
+#include <IpTNLP.hpp>
+
+#include "refinement_problem.h"
+
+namespace occplan::planners::internal {
+namespace {
+
+using Ipopt::Index;
+using Ipopt::Number;
+
+/// Collects whatever Ipopt prints to it (the derivative checker's report).
+class CapturingJournal : public Ipopt::Journal {
+ public:
+  explicit CapturingJournal(std::string* text)
+      : Ipopt::Journal("occplan_capture", Ipopt::J_WARNING), text_(text) {}
+
+ protected:
+  void PrintImpl(Ipopt::EJournalCategory, Ipopt::EJournalLevel, const char* str) override {
+    *text_ += str;
+  }
+  void PrintfImpl(Ipopt::EJournalCategory, Ipopt::EJournalLevel, const char* format,
+                  va_list ap) override {
+    char buffer[4096];
+    std::vsnprintf(buffer, sizeof(buffer), format, ap);
+    *text_ += buffer;
+  }
+  void FlushBufferImpl() override {}
+
+ private:
+  std::string* text_;
+};
+
+class RefinementTnlp : public Ipopt::TNLP {
+ public:
+  explicit RefinementTnlp(const RefinementNlp& nlp) : nlp_(nlp) {}
+
+  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag,
+                    IndexStyleEnum& index_style) override {
+    n = nlp_.num_variables();
+    m = nlp_.num_constraints();
+    nnz_jac_g = static_cast<Index>(nlp_.jacobian_structure().size());
+    nnz_h_lag = static_cast<Index>(nlp_.hessian_structure().size());
+    index_style = C_STYLE;
+    return true;
+  }
+
+  bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index m, Number* g_l,
+                       Number* g_u) override {
+    for (Index i = 0; i < n; ++i) {
+      x_l[i] = nlp_.variable_lower()[i];
+      x_u[i] = nlp_.variable_upper()[i];
+    }
+    for (Index i = 0; i < m; ++i) {
+      g_l[i] = nlp_.constraint_lower()[i];
+      g_u[i] = nlp_.constraint_upper()[i];
+    }
+    return true;
+  }
+
+  bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number* z_L, Number* z_U,
+                          Index m, bool init_lambda, Number* lambda) override {
+    // The warm start gives the primal point only; zero multipliers are pushed inside their
+    // bounds by Ipopt's warm_start_mult_bound_push.
+    if (init_x)
+      for (Index i = 0; i < n; ++i) x[i] = nlp_.initial_point()[i];
+    if (init_z)
+      for (Index i = 0; i < n; ++i) z_L[i] = z_U[i] = 0.0;
+    if (init_lambda)
+      for (Index i = 0; i < m; ++i) lambda[i] = 0.0;
+    return true;
+  }
+
+  bool eval_f(Index, const Number* x, bool, Number& obj_value) override {
+    obj_value = nlp_.Cost(x);
+    return std::isfinite(obj_value);
+  }
+
+  bool eval_grad_f(Index, const Number* x, bool, Number* grad_f) override {
+    nlp_.CostGradient(x, grad_f);
+    return true;
+  }
+
+  bool eval_g(Index, const Number* x, bool, Index, Number* g) override {
+    nlp_.Constraints(x, g);
+    return true;
+  }
+
+  bool eval_jac_g(Index, const Number* x, bool, Index, Index, Index* iRow, Index* jCol,
+                  Number* values) override {
+    if (values == nullptr) {
+      const auto& structure = nlp_.jacobian_structure();
+      for (std::size_t i = 0; i < structure.size(); ++i) {
+        iRow[i] = structure[i].row;
+        jCol[i] = structure[i].col;
+      }
+      return true;
+    }
+    nlp_.JacobianValues(x, values);
+    return true;
+  }
+
+  bool eval_h(Index, const Number* x, bool, Number obj_factor, Index, const Number* lambda, bool,
+              Index, Index* iRow, Index* jCol, Number* values) override {
+    if (values == nullptr) {
+      const auto& structure = nlp_.hessian_structure();
+      for (std::size_t i = 0; i < structure.size(); ++i) {
+        iRow[i] = structure[i].row;
+        jCol[i] = structure[i].col;
+      }
+      return true;
+    }
+    nlp_.HessianValues(x, obj_factor, lambda, values);
+    return true;
+  }
+
+  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number*,
+                         const Number*, Index, const Number*, const Number*, Number,
+                         const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    final_point_.assign(x, x + n);
+  }
+
+  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number, Number, Number, Number,
+                             Number, Number, Number, Number, Index, const Ipopt::IpoptData*,
+                             Ipopt::IpoptCalculatedQuantities*) override {
+    iterations_ = iter;
+    return true;
+  }
+
+  const std::vector<double>& final_point() const { return final_point_; }
+  int iterations() const { return iterations_; }
+
+ private:
+  const RefinementNlp& nlp_;
+  std::vector<double> final_point_;
+  int iterations_ = 0;
+};
+
+const char* IpoptStatusName(Ipopt::ApplicationReturnStatus status) {
+  switch (status) {
+    case Ipopt::Solve_Succeeded:
+      return "Solve_Succeeded";
+    case Ipopt::Solved_To_Acceptable_Level:
+      return "Solved_To_Acceptable_Level";
+    case Ipopt::Infeasible_Problem_Detected:
+      return "Infeasible_Problem_Detected";
+    case Ipopt::Search_Direction_Becomes_Too_Small:
+      return "Search_Direction_Becomes_Too_Small";
+    case Ipopt::Diverging_Iterates:
+      return "Diverging_Iterates";
+    case Ipopt::User_Requested_Stop:
+      return "User_Requested_Stop";
+    case Ipopt::Feasible_Point_Found:
+      return "Feasible_Point_Found";
+    case Ipopt::Maximum_Iterations_Exceeded:
+      return "Maximum_Iterations_Exceeded";
+    case Ipopt::Restoration_Failed:
+      return "Restoration_Failed";
+    case Ipopt::Error_In_Step_Computation:
+      return "Error_In_Step_Computation";
+    case Ipopt::Maximum_CpuTime_Exceeded:
+      return "Maximum_CpuTime_Exceeded";
+    case Ipopt::Not_Enough_Degrees_Of_Freedom:
+      return "Not_Enough_Degrees_Of_Freedom";
+    case Ipopt::Invalid_Problem_Definition:
+      return "Invalid_Problem_Definition";
+    case Ipopt::Invalid_Option:
+      return "Invalid_Option";
+    case Ipopt::Invalid_Number_Detected:
+      return "Invalid_Number_Detected";
+    default:
+      return "internal error or exception";
+  }
+}
+
+RefinementStatus StatusOf(Ipopt::ApplicationReturnStatus status) {
+  switch (status) {
+    case Ipopt::Solve_Succeeded:
+      return RefinementStatus::kSolved;
+    case Ipopt::Solved_To_Acceptable_Level:
+      return RefinementStatus::kAcceptable;
+    case Ipopt::Maximum_Iterations_Exceeded:
+      return RefinementStatus::kMaxIterations;
+    case Ipopt::Maximum_CpuTime_Exceeded:
+      return RefinementStatus::kTimeLimit;
+    case Ipopt::Infeasible_Problem_Detected:
+      return RefinementStatus::kInfeasible;
+    default:
+      return RefinementStatus::kFailed;
+  }
+}
+
+/// Sets an Ipopt option from text, parsed as the option's registered type.
+void SetByName(const Ipopt::SmartPtr<Ipopt::IpoptApplication>& app, const std::string& name,
+               const std::string& value) {
+  const std::string field = "RefinementOptions.ipopt_options '" + name + "' = '" + value + "'";
+  const Ipopt::SmartPtr<const Ipopt::RegisteredOption> option = app->RegOptions()->GetOption(name);
+  if (!Ipopt::IsValid(option)) throw std::invalid_argument(field + ": Ipopt has no such option");
+  bool ok = false;
+  try {
+    std::size_t used = 0;
+    switch (option->Type()) {
+      case Ipopt::OT_Number: {
+        const double number = std::stod(value, &used);
+        ok = used == value.size() && option->IsValidNumberSetting(number) &&
+             app->Options()->SetNumericValue(name, number);
+        break;
+      }
+      case Ipopt::OT_Integer: {
+        const int number = std::stoi(value, &used);
+        ok = used == value.size() && option->IsValidIntegerSetting(number) &&
+             app->Options()->SetIntegerValue(name, number);
+        break;
+      }
+      default:
+        ok = option->IsValidStringSetting(value) && app->Options()->SetStringValue(name, value);
+    }
+  } catch (const std::logic_error&) {
+    ok = false;  // std::stod / std::stoi: not a number, or out of range.
+  }
+  if (!ok) throw std::invalid_argument(field + ": not a valid value for this option");
+}
+
+class IpoptRefiner : public Refiner {
+ public:
+  std::string name() const override { return "ipopt"; }
+
+  RefinementResult Refine(const RefinementProblem& problem,
+                          const RefinementOptions& options) const override {
+    const auto started = std::chrono::steady_clock::now();
+    const RefinementNlp nlp(problem, options);
+    if (!nlp.start_violations().empty()) {
+      RefinementResult result =
+          FinishRefinement(nlp, problem, options, RefinementStatus::kInfeasible, {},
+                           "ipopt: not run, the start state violates a hard clearance", 0, started);
+      result.violated_constraints = nlp.start_violations();
+      return result;
+    }
+
+    std::string log;  // Outlives the application and its journals.
+    Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+    Ipopt::SmartPtr<Ipopt::OptionsList> o = app->Options();
+    o->SetIntegerValue("print_level", options.print_level);
+    o->SetStringValue("sb", "yes");
+    o->SetStringValue("hessian_approximation", "exact");
+    o->SetStringValue("mu_strategy", "adaptive");
+    o->SetStringValue("warm_start_init_point", "yes");
+    o->SetIntegerValue("max_iter", options.max_iterations);
+    o->SetNumericValue("max_cpu_time", options.max_wall_time_s);
+    o->SetNumericValue("tol", options.tolerance);
+    o->SetNumericValue("constr_viol_tol", kFeasibilityTolerance);
+    // MUMPS allocates its work space anew at every factorisation; Ipopt's default of 10× the
+    // estimate made that allocation a fifth of the solve time here (docs/refinement.md). Ipopt
+    // grows it again by itself when a factorisation needs more.
+    o->SetIntegerValue("mumps_mem_percent", 20);
+    for (const auto& [option, value] : options.ipopt_options) SetByName(app, option, value);
+    if (options.derivative_test) {
+      o->SetStringValue("derivative_test", "second-order");
+      o->SetStringValue("derivative_test_print_all", "no");
+    }
+    // An empty options file name: no stray ipopt.opt in the working directory is read.
+    if (app->Initialize("") != Ipopt::Solve_Succeeded)
+      return FinishRefinement(nlp, problem, options, RefinementStatus::kFailed, {},
+                              "ipopt: initialisation failed", 0, started);
+    if (options.derivative_test) {
+      Ipopt::SmartPtr<Ipopt::Journal> journal = new CapturingJournal(&log);
+      journal->SetAllPrintLevels(Ipopt::J_WARNING);
+      app->Jnlst()->AddJournal(journal);
+    }
+
+    Ipopt::SmartPtr<RefinementTnlp> tnlp = new RefinementTnlp(nlp);
+    const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(tnlp);
+    RefinementResult result =
+        FinishRefinement(nlp, problem, options, StatusOf(status), tnlp->final_point(),
+                         "ipopt: " + std::string(IpoptStatusName(status)) + " after " +
+                             std::to_string(tnlp->iterations()) + " iterations",
+                         tnlp->iterations(), started);
+    result.solver_log = std::move(log);
+    return result;
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<Refiner> MakeIpoptRefiner() {
+  return std::make_unique<IpoptRefiner>();
+}
+
+}  // namespace occplan::planners::internal
