@@ -118,8 +118,10 @@ struct ModelConfig {
   double omega_pos = 1.0;  ///< Weight ω2 of the positional loss (MSE + 1 − cos) in eq. 8 (>= 0).
   double omega_traj = 1.0;  ///< Weight ω3 of the trajectory loss (mode CE + WTA MSE) (>= 0).
   /// Weight of the cross-entropy term of anchors matched to no-class, relative to matched ones,
-  /// in (0, 1]. With one or two agents among hundreds of anchors an unweighted no-class term can
-  /// teach the model to predict nothing; DETR's 0.1 is the default.
+  /// in (0, 1]. DETR's 0.1 is the default. The paper's loss weights both alike (1.0), but at
+  /// the small presets' budget a 1.0 run predicted almost nothing (validation sensitivity 0.05,
+  /// MCC@2m 0.07 against 0.26; docs/results.md). A weight w multiplies the odds the trained model
+  /// gives "an agent is here" by about 1/w, so a smaller w means more positives.
   double no_class_weight = 0.1;
   /// SceneInformer only: cross-entropy class weights {free, occupied} (both > 0); the
   /// baseline's {1, 50}.
