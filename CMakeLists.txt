@@ -110,6 +110,15 @@ set_target_properties(occplan_cli PROPERTIES OUTPUT_NAME occplan)
 target_link_libraries(occplan_cli PRIVATE occplan CLI11::CLI11 nlohmann_json::nlohmann_json
                       fmt::fmt occplan_warnings)
 
+# The example program: a readable tutorial of the one-call planning API, run by CTest.
+add_executable(plan_around_occlusion examples/plan_around_occlusion.cc)
+target_link_libraries(plan_around_occlusion PRIVATE occplan::occplan occplan_warnings)
+if(OCCPLAN_BUILD_TESTS)
+  enable_testing()
+  add_test(NAME example_plan_around_occlusion COMMAND plan_around_occlusion)
+  set_tests_properties(example_plan_around_occlusion PROPERTIES TIMEOUT 300 LABELS example)
+endif()
+
 if(OCCPLAN_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -32,13 +32,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 WorldObject Box(Vec2 center, double heading, double length, double width, double t_begin_s,
                 double t_end_s, double weight, ObjectKind kind) {
-  WorldObject object;
-  object.footprint = {center, heading, length, width};
-  object.t_begin_s = t_begin_s;
-  object.t_end_s = t_end_s;
-  object.weight = weight;
-  object.kind = kind;
-  return object;
+  return BoxObject({center, heading, length, width}, t_begin_s, t_end_s, weight, kind);
 }
 
 /// A straight 8 m road along +x (edges at y = ±4 m).

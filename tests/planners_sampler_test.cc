@@ -30,13 +30,7 @@ constexpr double kSpeed = 8.0;  // Start and reference speed [m/s].
 
 WorldObject Box(Vec2 center, double heading, double length, double width, double t_begin_s,
                 double t_end_s, double weight, ObjectKind kind) {
-  WorldObject object;
-  object.footprint = {center, heading, length, width};
-  object.t_begin_s = t_begin_s;
-  object.t_end_s = t_end_s;
-  object.weight = weight;
-  object.kind = kind;
-  return object;
+  return BoxObject({center, heading, length, width}, t_begin_s, t_end_s, weight, kind);
 }
 
 /// A straight road along +x with edges at y = ±4 m (the lane is centred on y = 0).
@@ -196,10 +190,11 @@ TEST(SamplerTest, AgentBelowTheWeightThresholdIsPassableAtARisk) {
   EXPECT_NEAR(result.risk, expected, 1e-12);
   // Every overlapping step adds weight · step, at most one slice at a time.
   EXPECT_LE(result.risk, weight * options.horizon_s + 1e-12);
-  EXPECT_NEAR(
-      result.objective,
-      result.progress_m - options.risk_weight * result.risk - options.effort_weight * result.effort,
-      1e-9);
+  // Progress counts up to the reference speed's distance over the horizon.
+  EXPECT_NEAR(result.objective,
+              std::min(result.progress_m, options.reference_speed_mps * options.horizon_s) -
+                  options.risk_weight * result.risk - options.effort_weight * result.effort,
+              1e-9);
   // At the threshold itself the same agent is forbidden.
   options.forbid_weight_threshold = weight;
   const SamplerResult forbidden = SampleTrajectory(Start(), kRoute, world, options);

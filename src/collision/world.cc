@@ -328,6 +328,22 @@ struct CollisionWorld::Impl {
   /// FCL broad-phase callback: exact time test, weight filter, then the narrow phase.
   static bool OverlapCallback(fcl::CollisionObjectd* world_object, fcl::CollisionObjectd* query,
                               void* data);
+  /// Runs one ego-box query at t_s through the broad phase and adds its narrow-phase count.
+  OverlapSearch Overlaps(const OrientedBox& ego, double t_s, double weight_threshold,
+                         bool stop_at_forbidden) {
+    const double thickness = options.query_thickness_s * options.time_scale_m_per_s;
+    fcl::CollisionObjectd query(
+        std::make_shared<fcl::Boxd>(ego.length, ego.width, thickness),
+        PlanarTransform(ego.center.x, ego.center.y, QueryZ(t_s), ego.heading));
+    OverlapSearch search;
+    search.world = this;
+    search.t_s = t_s;
+    search.weight_threshold = weight_threshold;
+    search.stop_at_forbidden = stop_at_forbidden;
+    manager.collide(&query, &search, &OverlapCallback);
+    narrowphase_checks.fetch_add(search.narrowphase_checks, std::memory_order_relaxed);
+    return search;
+  }
 
   /// Per-query state of ObjectsNear.
   struct NearSearch {
@@ -482,18 +498,7 @@ bool CollisionWorld::InCollision(const OrientedBox& ego, double t_s,
   ValidateEgo(ego, t_s, weight_threshold, "InCollision");
   impl_->collision_checks.fetch_add(1, std::memory_order_relaxed);
   if (impl_->objects.empty()) return false;
-  const double thickness = impl_->options.query_thickness_s * impl_->options.time_scale_m_per_s;
-  fcl::CollisionObjectd query(
-      std::make_shared<fcl::Boxd>(ego.length, ego.width, thickness),
-      PlanarTransform(ego.center.x, ego.center.y, impl_->QueryZ(t_s), ego.heading));
-  Impl::OverlapSearch search;
-  search.world = impl_.get();
-  search.t_s = t_s;
-  search.weight_threshold = weight_threshold;
-  search.stop_at_forbidden = true;
-  impl_->manager.collide(&query, &search, &Impl::OverlapCallback);
-  impl_->narrowphase_checks.fetch_add(search.narrowphase_checks, std::memory_order_relaxed);
-  return search.found_forbidden;
+  return impl_->Overlaps(ego, t_s, weight_threshold, /*stop_at_forbidden=*/true).found_forbidden;
 }
 
 CollisionQueryResult CollisionWorld::Query(const OrientedBox& ego, double t_s,
@@ -502,16 +507,8 @@ CollisionQueryResult CollisionWorld::Query(const OrientedBox& ego, double t_s,
   impl_->collision_checks.fetch_add(1, std::memory_order_relaxed);
   CollisionQueryResult answer;
   if (impl_->objects.empty()) return answer;
-  const double thickness = impl_->options.query_thickness_s * impl_->options.time_scale_m_per_s;
-  fcl::CollisionObjectd query(
-      std::make_shared<fcl::Boxd>(ego.length, ego.width, thickness),
-      PlanarTransform(ego.center.x, ego.center.y, impl_->QueryZ(t_s), ego.heading));
-  Impl::OverlapSearch search;
-  search.world = impl_.get();
-  search.t_s = t_s;
-  search.weight_threshold = weight_threshold;
-  impl_->manager.collide(&query, &search, &Impl::OverlapCallback);
-  impl_->narrowphase_checks.fetch_add(search.narrowphase_checks, std::memory_order_relaxed);
+  Impl::OverlapSearch search =
+      impl_->Overlaps(ego, t_s, weight_threshold, /*stop_at_forbidden=*/false);
   for (int index : search.hits) {
     const WorldObject& object = impl_->objects[static_cast<std::size_t>(index)];
     if (object.weight >= weight_threshold) {
@@ -648,6 +645,17 @@ std::vector<WorldObject> MapObstacleObjects(const std::vector<MapFeature>& featu
   return objects;
 }
 
+WorldObject BoxObject(const OrientedBox& footprint, double t_begin_s, double t_end_s, double weight,
+                      ObjectKind kind) {
+  WorldObject object;
+  object.footprint = footprint;
+  object.t_begin_s = t_begin_s;
+  object.t_end_s = t_end_s;
+  object.weight = weight;
+  object.kind = kind;
+  return object;
+}
+
 std::vector<WorldObject> TrajectorySliceObjects(const std::vector<OrientedBox>& boxes,
                                                 double first_time_s, double weight,
                                                 int hypothesis_index, int mode_index,
@@ -660,14 +668,11 @@ std::vector<WorldObject> TrajectorySliceObjects(const std::vector<OrientedBox>& 
   std::vector<WorldObject> objects;
   objects.reserve(boxes.size());
   for (std::size_t k = 0; k < boxes.size(); ++k) {
-    WorldObject object;
-    object.footprint = boxes[k];
     // Both bounds from the same expression, so that slice k ends exactly where k + 1 begins.
     const double step = static_cast<double>(k);
-    object.t_begin_s = first_time_s + (step - 0.5) * options.slice_duration_s;
-    object.t_end_s = first_time_s + (step + 0.5) * options.slice_duration_s;
-    object.weight = weight;
-    object.kind = ObjectKind::kAgent;
+    WorldObject object = BoxObject(boxes[k], first_time_s + (step - 0.5) * options.slice_duration_s,
+                                   first_time_s + (step + 0.5) * options.slice_duration_s, weight,
+                                   ObjectKind::kAgent);
     object.hypothesis_index = hypothesis_index;
     object.mode_index = mode_index;
     object.slice_index = static_cast<int>(k);

@@ -180,8 +180,11 @@ struct Problem {
     return !options.require_stoppable || StopsSafely(ToEgoState(q));
   }
 
+  /// Progress counts up to the reference speed's distance over the horizon, so that no plan
+  /// earns anything by driving faster than the reference speed.
   double Objective(double progress_m, double risk, double effort) const {
-    return progress_m - options.risk_weight * risk - options.effort_weight * effort;
+    const double capped = std::min(progress_m, options.reference_speed_mps * options.horizon_s);
+    return capped - options.risk_weight * risk - options.effort_weight * effort;
   }
 };
 

@@ -179,6 +179,11 @@ class CollisionWorld {
 std::vector<WorldObject> MapObstacleObjects(const std::vector<MapFeature>& features,
                                             const CollisionWorldOptions& options = {});
 
+/// A box object: `footprint` [m, scene frame] occupying [t_begin_s, t_end_s) [s] with `weight`
+/// (the other fields keep their defaults: no polygon, no hypothesis, mode or slice index).
+WorldObject BoxObject(const OrientedBox& footprint, double t_begin_s, double t_end_s, double weight,
+                      ObjectKind kind);
+
 /// One mode of one agent's predicted trajectory as time-slice objects: boxes[k] is the agent's
 /// footprint at time first_time_s + k · options.slice_duration_s [s], and slice k occupies the
 /// interval of options.slice_duration_s centred on that time (nearest-step semantics). Kind

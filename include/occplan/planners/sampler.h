@@ -45,7 +45,8 @@ struct SamplerOptions {
   /// Objective price of control effort [m per second of full-scale control], >= 0: effort is
   /// ∫ (a / a_scale)² + (ω / ω_max)² dt with a_scale = max(|a_min|, a_max).
   double effort_weight = 0.2;
-  /// Speed the control sampler steers the accelerations toward [m/s], in [min, max] speed.
+  /// Speed the control sampler steers the accelerations toward [m/s], in [min, max] speed. The
+  /// objective counts progress only up to reference_speed_mps · horizon_s.
   double reference_speed_mps = 8.0;
   /// Least progress along the route [m] for a horizon branch to count as a solution, >= 0.
   double goal_progress_m = 0.0;

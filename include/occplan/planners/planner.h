@@ -1,0 +1,202 @@
+// The planning cycle: HypothesisSet → CollisionWorld → OMPL sampler → Ipopt / NLopt refinement →
+// verified EgoTrajectory, with a braking fallback (docs/planner.md).
+//
+// Two levels of API:
+//   - PlanTrajectory plans from a Scene and a HypothesisSet (the fine-grained pieces,
+//     BuildCollisionWorld and BrakingTrajectory, are exposed beside it);
+//   - RunPlanningCycle is the one-call entry point: observe → predict → plan.
+// A planning cycle always answers: expected failures (no trajectory found in time, refinement
+// not converged, a start in collision, any exception of a stage) come back as a status with a
+// braking trajectory and the reason. Only malformed options throw.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "occplan/collision/world.h"
+#include "occplan/perception/observation.h"
+#include "occplan/planners/refinement.h"
+#include "occplan/planners/sampler.h"
+#include "occplan/planners/trajectory.h"
+#include "occplan/predict/hypotheses.h"
+#include "occplan/predict/hypothesis_predictor.h"
+#include "occplan/scene/scene.h"
+
+namespace occplan::planners {
+
+/// Settings of one planning cycle (PlanTrajectory). The sampler's own `deadline_ms`,
+/// `reference_speed_mps`, `ego_length_m` and `ego_width_m` are overwritten by the cycle (from
+/// `deadline_ms`, the scene's goal and the scene's ego box); every other sampler field is used
+/// as given.
+struct PlannerOptions {
+  /// The OMPL sampler (horizon 4 s of 0.1 s steps, the prediction's horizon).
+  SamplerOptions sampler;
+  /// Weights and limits of the refinement; its max_wall_time_s is capped by what is left of
+  /// the deadline.
+  RefinementOptions refinement;
+  /// Refinement backend: "ipopt", "nlopt" or "none" (RefinerNames()).
+  std::string refiner = "ipopt";
+  /// Wall-clock budget of the whole cycle [ms], > 0: world build + sampling + refinement. The
+  /// sampler gets what is left after the world build minus `refinement_reserve_ms` (all of it
+  /// with refiner "none"); the refinement gets what is left after sampling (at most
+  /// refinement.max_wall_time_s). Verification runs after the budget and is not bounded by it.
+  double deadline_ms = 50.0;
+  /// Part of the deadline kept for the refinement [ms], >= 0 and < deadline_ms. 20 of 50 ms:
+  /// a warm-started exact-Hessian Ipopt solve of the 40-step problem takes 10–60 ms, and the
+  /// sampler's first solution typically comes within 10 ms.
+  double refinement_reserve_ms = 20.0;
+  /// Least sampling time [ms], > 0: when less than this is left after the world build the
+  /// cycle falls back to braking without sampling.
+  double min_sampling_ms = 1.0;
+  /// Objects of weight >= this are forbidden (sampler and verification) and become hard
+  /// clearance constraints in the refinement; lighter ones are risk / soft cost. (0, +inf).
+  /// Overrides sampler.forbid_weight_threshold.
+  double forbid_weight_threshold = 0.3;
+  /// Discs covering each agent box (along its length) in the refinement, >= 1.
+  int agent_discs = 2;
+  /// An agent time slice becomes refinement obstacles when its shape comes within this
+  /// distance [m] of the warm start's state (box centre) at the same step, >= 0. 5 m: the ego
+  /// box's half length (2.25 m) plus about 3 m of room for the refinement to move the ego;
+  /// each obstacle is a constraint row or cost term, and rows cost solve time.
+  double obstacle_selection_radius_m = 5.0;
+  /// Deceleration of the braking fallback [m/s²], > 0: a firm comfortable stop (applied as
+  /// −fallback_deceleration_mps2, clipped to the limits).
+  double fallback_deceleration_mps2 = 4.0;
+  /// How hypotheses and the map become collision objects.
+  collision::CollisionWorldOptions world;
+};
+
+/// Throws std::invalid_argument naming the field ("PlannerOptions.deadline_ms = 0: must be > 0")
+/// for an option out of range, an unknown refiner, or invalid sampler / refinement / world
+/// options.
+void ValidatePlannerOptions(const PlannerOptions& options);
+
+/// The collision world of one cycle: the map's static obstacles and road edges
+/// (collision::MapObstacleObjects), and for every hypothesis × mode × step an oriented box of
+/// the hypothesis's size at the mode's position and heading (collision::TrajectorySliceObjects,
+/// first slice at set.step_duration_s), weighted by existence × mode probability. Hypotheses
+/// standing for the ego (track_index == scene.sdc_index()) are skipped. Throws
+/// std::invalid_argument for an invalid set or options.
+collision::CollisionWorld BuildCollisionWorld(const Scene& scene, const HypothesisSet& set,
+                                              const collision::CollisionWorldOptions& options);
+
+/// A straight-ahead stop from `start`: `steps` controls of `step_s` [s], acceleration
+/// −deceleration_mps2 and a steering rate driving δ to 0, rolled out with RolloutTrajectory (so
+/// it satisfies the dynamics and bounds; once stopped it stays stopped).
+EgoTrajectory BrakingTrajectory(const EgoState& start, const VehicleLimits& limits,
+                                double deceleration_mps2 = 4.0, int steps = 40,
+                                double step_s = 0.1);
+
+/// How a cycle ended.
+enum class PlanStatus : int {
+  kOk = 0,        ///< A verified sampled (and possibly refined) trajectory.
+  kFallback = 1,  ///< The braking fallback; PlanResult::reason says why.
+};
+
+/// "ok" or "fallback".
+const char* PlanStatusName(PlanStatus status);
+
+/// The planner-load figures of one cycle (metrics.md, "Planner load").
+struct PlanLoad {
+  int hypotheses = 0;         ///< Hypotheses handed to the planner (the ego's own excluded).
+  int hidden_hypotheses = 0;  ///< Of those, the hidden ones.
+  int trajectories = 0;       ///< Σ of their modes.
+  std::int64_t collision_objects = 0;  ///< Objects in the space-time collision world.
+  /// World queries of the cycle: the sampler's validity checks, the refinement's obstacle
+  /// selection and the verification.
+  std::int64_t collision_checks = 0;
+  double prediction_ms = 0.0;   ///< Predictor wall time [ms] (RunPlanningCycle only, else 0).
+  double world_build_ms = 0.0;  ///< Collision world construction [ms].
+  double sampling_ms = 0.0;     ///< SampleTrajectory [ms].
+  double refinement_ms = 0.0;   ///< Obstacle selection and the refiner [ms].
+  /// Whole cycle [ms]: prediction (when run) + world build + sampling + refinement +
+  /// verification.
+  double total_ms = 0.0;
+  int refinement_iterations = 0;  ///< Ipopt iterations or NLopt evaluations.
+};
+
+/// What a planning cycle returns.
+struct PlanResult {
+  PlanStatus status = PlanStatus::kFallback;
+  /// Why the cycle fell back ("sampler: timeout", "exception: ..."); for kOk, notes such as
+  /// "refined trajectory failed verification (...); returned the sampler's"; "" otherwise.
+  std::string reason;
+  /// SamplerStatusName of the sampler's result ("" when the sampler did not run).
+  std::string sampler_status;
+  /// OMPL's status text ("" when OMPL did not run).
+  std::string ompl_status;
+  /// RefinementStatusName of the refinement ("skipped" for "none"; "" when it did not run),
+  /// followed by "; rejected: ..." when its trajectory failed verification.
+  std::string refinement_status;
+  /// The trajectory to drive: t = 0 at the scene's current step, 0.1 s steps over the horizon.
+  /// Always satisfies CheckTrajectory for the options' limits.
+  EgoTrajectory trajectory;
+  /// The returned trajectory's cost: the refinement's NLP cost when the refined trajectory is
+  /// returned; −(sampler objective) [m] when the sampler's is; 0 for the fallback. See
+  /// `cost_source`.
+  double cost = 0.0;
+  /// "refinement", "sampler" or "fallback": which stage `cost` comes from.
+  std::string cost_source = "fallback";
+  /// Arc-length progress along the reference path of the returned trajectory [m].
+  double progress_m = 0.0;
+  /// The load figures.
+  PlanLoad load;
+};
+
+/// Plans the ego's trajectory for the scene's current step against `set`. Start state: the
+/// ego's current state (speed |(vx, vy)|, steering 0, clamped to the limits); reference path:
+/// the goal's route from the ego's projection on it onward when the goal has a route, else a
+/// 200 m ray along the ego's heading; reference speed: the goal's desired_speed_mps (8 m/s
+/// without a goal), clamped to the limits. Throws std::invalid_argument only for invalid
+/// options; every other failure, exceptions of any stage included, is a kFallback result.
+PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
+                          const PlannerOptions& options = {});
+
+/// The reference path PlanTrajectory follows [m], scene frame (see PlanTrajectory).
+std::vector<Vec2> PlanningReferencePath(const Scene& scene);
+
+/// Everything RunPlanningCycle needs.
+struct PlanningCycleOptions {
+  /// Ray-casting model; its occlusion_level is overwritten by `occlusion_level`.
+  ObservationOptions observation;
+  /// Probability in [0, 1] that a non-focal agent occludes.
+  double occlusion_level = 1.0;
+  /// Seed of the observation's occluder draw.
+  std::uint64_t seed = 0;
+  /// Predictor name (HypothesisPredictorNames()): the classic conservative one by default.
+  std::string predictor = "worst-case";
+  /// The predictor's options (a checkpoint for the learned ones).
+  HypothesisPredictorOptions predictor_options;
+  /// The planning cycle.
+  PlannerOptions planner;
+};
+
+/// What RunPlanningCycle returns.
+struct PlanningCycleResult {
+  Observation observation;   ///< What the ego saw.
+  HypothesisSet hypotheses;  ///< What the predictor said (empty when prediction failed).
+  PlanResult plan;  ///< The plan; load.prediction_ms and load.total_ms include the prediction.
+};
+
+/// Observe → predict → plan in one call. Throws std::invalid_argument (or std::runtime_error
+/// for a checkpoint that cannot be loaded) only for bad options; a prediction that fails is a
+/// kFallback plan with the reason.
+PlanningCycleResult RunPlanningCycle(const Scene& scene, const PlanningCycleOptions& options);
+
+/// Context written beside the plan in its JSON.
+struct PlanJsonInfo {
+  std::string scenario_id;   ///< Scene::scenario_id().
+  std::string predictor;     ///< Predictor name.
+  std::string refiner;       ///< Refiner name.
+  double deadline_ms = 0.0;  ///< The cycle's deadline [ms].
+};
+
+/// The result as one JSON object (docs/planner.md): status, reason, sampler_status,
+/// ompl_status, refinement_status, cost, cost_source, progress_m, the info fields, `trajectory`
+/// (rows {t, x, y, heading, speed, acceleration, steering}; the last state's acceleration is 0)
+/// and `load` {hypotheses, hidden_hypotheses, trajectories, collision_objects,
+/// collision_checks, times_ms {prediction, world_build, sampling, refinement, total},
+/// refinement_iterations}.
+std::string PlanResultToJson(const PlanResult& result, const PlanJsonInfo& info = {});
+
+}  // namespace occplan::planners

@@ -1,0 +1,480 @@
+// The planning cycle (docs/planner.md): world build → sampling → refinement → verification, with
+// a braking fallback for every failure.
+#include "occplan/planners/planner.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace occplan::planners {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MillisecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+template <typename T>
+std::string FieldError(const std::string& field, T value, const std::string& rule) {
+  std::ostringstream message;
+  message << "PlannerOptions." << field << " = " << value << ": " << rule;
+  return message.str();
+}
+
+/// The ego's state at the scene's current step, clamped to the limits.
+EgoState StartState(const Scene& scene, const VehicleLimits& limits) {
+  const AgentState& now = scene.ego().states[scene.current_index()];
+  EgoState start;
+  start.x_m = now.x;
+  start.y_m = now.y;
+  start.heading_rad = now.heading;
+  start.speed_mps =
+      std::clamp(std::hypot(now.vx, now.vy), limits.min_speed_mps, limits.max_speed_mps);
+  start.steering_rad = 0.0;
+  return start;
+}
+
+double ReferenceSpeed(const Scene& scene, const VehicleLimits& limits) {
+  const double desired = scene.goal() ? scene.goal()->desired_speed_mps : 8.0;
+  if (!std::isfinite(desired)) return std::clamp(8.0, limits.min_speed_mps, limits.max_speed_mps);
+  return std::clamp(desired, limits.min_speed_mps, limits.max_speed_mps);
+}
+
+/// Empty when the trajectory keeps the limits and touches no forbidden object at any of its
+/// states; else what it breaks first.
+std::string VerifyTrajectory(const EgoTrajectory& trajectory,
+                             const collision::CollisionWorld& world, const VehicleLimits& limits,
+                             double ego_length_m, double ego_width_m,
+                             double forbid_weight_threshold) {
+  const std::vector<std::string> issues = CheckTrajectory(trajectory, limits);
+  if (!issues.empty()) return issues.front();
+  for (std::size_t k = 0; k < trajectory.states.size(); ++k) {
+    const EgoState& state = trajectory.states[k];
+    const collision::CollisionQueryResult hit =
+        world.Query(EgoBox(state, ego_length_m, ego_width_m), state.t_s, forbid_weight_threshold);
+    if (hit.in_collision) {
+      const collision::WorldObject& object = world.objects()[hit.hit_index];
+      std::ostringstream message;
+      message << "step " << k << " (t = " << state.t_s << " s) overlaps "
+              << collision::ObjectKindName(object.kind) << " object " << hit.hit_index;
+      if (object.hypothesis_index >= 0)
+        message << " (hypothesis " << object.hypothesis_index << " mode " << object.mode_index
+                << ")";
+      return message.str();
+    }
+  }
+  return "";
+}
+
+/// Discs of the agent slices near the warm start, one set per step (docs/planner.md).
+std::vector<RefinementObstacle> SelectRefinementObstacles(const collision::CollisionWorld& world,
+                                                          const EgoTrajectory& warm_start,
+                                                          const PlannerOptions& options) {
+  std::vector<RefinementObstacle> obstacles;
+  const double dt = warm_start.step_s;
+  for (std::size_t step = 1; step < warm_start.states.size(); ++step) {
+    const EgoState& state = warm_start.states[step];
+    const std::vector<int> near = world.ObjectsNear(
+        state.position(), options.obstacle_selection_radius_m, state.t_s, state.t_s, 0.0);
+    for (int index : near) {
+      const collision::WorldObject& object = world.objects()[index];
+      if (object.kind != collision::ObjectKind::kAgent) continue;
+      // The slice stands for the nearest step of its centre time: only that step's state is
+      // constrained against it.
+      const double center_time = 0.5 * (object.t_begin_s + object.t_end_s);
+      if (static_cast<int>(std::lround((center_time - warm_start.states[0].t_s) / dt)) !=
+          static_cast<int>(step))
+        continue;
+      std::vector<double> offsets;
+      double radius = 0.0;
+      EgoDiscCover(object.footprint.length, object.footprint.width, options.agent_discs, &offsets,
+                   &radius);
+      const Vec2 axis{std::cos(object.footprint.heading), std::sin(object.footprint.heading)};
+      for (double offset : offsets) {
+        RefinementObstacle disc;
+        disc.step = static_cast<int>(step);
+        disc.center = object.footprint.center + axis * offset;
+        disc.radius_m = radius;
+        disc.weight = object.weight;
+        disc.hard = object.weight >= options.forbid_weight_threshold;
+        disc.label = "hypothesis " + std::to_string(object.hypothesis_index) + " mode " +
+                     std::to_string(object.mode_index);
+        obstacles.push_back(std::move(disc));
+      }
+    }
+  }
+  return obstacles;
+}
+
+double ProgressAlong(const std::vector<Vec2>& path, const EgoTrajectory& trajectory) {
+  const ArcLengthPath arc(path);
+  if (arc.empty() || trajectory.states.empty()) return 0.0;
+  double s0 = 0.0, s1 = 0.0, lateral = 0.0;
+  arc.Project(trajectory.states.front().position(), &s0, &lateral);
+  arc.Project(trajectory.states.back().position(), &s1, &lateral);
+  return s1 - s0;
+}
+
+void CountHypotheses(const Scene& scene, const HypothesisSet& set, PlanLoad* load) {
+  for (const Hypothesis& h : set.hypotheses) {
+    if (h.track_index == scene.sdc_index()) continue;
+    ++load->hypotheses;
+    if (h.hidden) ++load->hidden_hypotheses;
+    load->trajectories += static_cast<int>(h.modes.size());
+  }
+}
+
+}  // namespace
+
+void ValidatePlannerOptions(const PlannerOptions& options) {
+  if (!(options.deadline_ms > 0.0) || !std::isfinite(options.deadline_ms))
+    throw std::invalid_argument(FieldError("deadline_ms", options.deadline_ms, "must be > 0"));
+  if (!(options.refinement_reserve_ms >= 0.0 &&
+        options.refinement_reserve_ms < options.deadline_ms))
+    throw std::invalid_argument(FieldError("refinement_reserve_ms", options.refinement_reserve_ms,
+                                           "must be in [0, deadline_ms)"));
+  if (!(options.min_sampling_ms > 0.0) || !std::isfinite(options.min_sampling_ms))
+    throw std::invalid_argument(
+        FieldError("min_sampling_ms", options.min_sampling_ms, "must be > 0"));
+  if (!(options.forbid_weight_threshold > 0.0) || std::isnan(options.forbid_weight_threshold))
+    throw std::invalid_argument(
+        FieldError("forbid_weight_threshold", options.forbid_weight_threshold, "must be > 0"));
+  if (options.agent_discs < 1)
+    throw std::invalid_argument(FieldError("agent_discs", options.agent_discs, "must be >= 1"));
+  if (!(options.obstacle_selection_radius_m >= 0.0) ||
+      !std::isfinite(options.obstacle_selection_radius_m))
+    throw std::invalid_argument(FieldError("obstacle_selection_radius_m",
+                                           options.obstacle_selection_radius_m, "must be >= 0"));
+  if (!(options.fallback_deceleration_mps2 > 0.0) ||
+      !std::isfinite(options.fallback_deceleration_mps2))
+    throw std::invalid_argument(FieldError("fallback_deceleration_mps2",
+                                           options.fallback_deceleration_mps2, "must be > 0"));
+  const std::vector<std::string> refiners = RefinerNames();
+  if (std::find(refiners.begin(), refiners.end(), options.refiner) == refiners.end()) {
+    std::string known;
+    for (const std::string& name : refiners) known += (known.empty() ? "" : ", ") + name;
+    throw std::invalid_argument("PlannerOptions.refiner = '" + options.refiner +
+                                "': unknown (use " + known + ")");
+  }
+  ValidateSamplerOptions(options.sampler);
+  // The world's constructor validates its options; an empty world is free to build.
+  collision::CollisionWorld(std::vector<collision::WorldObject>{}, options.world);
+  // The refinement's options are validated with a trivial one-step problem.
+  RefinementProblem problem;
+  problem.limits = options.sampler.limits;
+  problem.warm_start =
+      RolloutTrajectory(problem.start, {EgoControl{}}, options.sampler.step_s, problem.limits);
+  ValidateRefinement(problem, options.refinement);
+}
+
+collision::CollisionWorld BuildCollisionWorld(const Scene& scene, const HypothesisSet& set,
+                                              const collision::CollisionWorldOptions& options) {
+  ValidateHypothesisSet(set);
+  std::vector<collision::WorldObject> objects = MapObstacleObjects(scene.map_features(), options);
+  for (std::size_t h = 0; h < set.hypotheses.size(); ++h) {
+    const Hypothesis& hypothesis = set.hypotheses[h];
+    if (hypothesis.track_index == scene.sdc_index()) continue;  // the ego never blocks itself
+    for (std::size_t m = 0; m < hypothesis.modes.size(); ++m) {
+      const HypothesisMode& mode = hypothesis.modes[m];
+      std::vector<OrientedBox> boxes;
+      boxes.reserve(mode.positions.size());
+      for (std::size_t k = 0; k < mode.positions.size(); ++k)
+        boxes.push_back(
+            {mode.positions[k], mode.headings[k], hypothesis.length_m, hypothesis.width_m});
+      std::vector<collision::WorldObject> slices = TrajectorySliceObjects(
+          boxes, set.step_duration_s, hypothesis.existence_probability * mode.probability,
+          static_cast<int>(h), static_cast<int>(m), options);
+      objects.insert(objects.end(), std::make_move_iterator(slices.begin()),
+                     std::make_move_iterator(slices.end()));
+    }
+  }
+  return collision::CollisionWorld(std::move(objects), options);
+}
+
+EgoTrajectory BrakingTrajectory(const EgoState& start, const VehicleLimits& limits,
+                                double deceleration_mps2, int steps, double step_s) {
+  if (!(deceleration_mps2 > 0.0) || !std::isfinite(deceleration_mps2))
+    throw std::invalid_argument("BrakingTrajectory: deceleration_mps2 = " +
+                                std::to_string(deceleration_mps2) + ": must be > 0");
+  if (steps < 1)
+    throw std::invalid_argument("BrakingTrajectory: steps = " + std::to_string(steps) +
+                                ": must be >= 1");
+  if (!(step_s > 0.0) || !std::isfinite(step_s))
+    throw std::invalid_argument("BrakingTrajectory: step_s = " + std::to_string(step_s) +
+                                ": must be > 0");
+  ValidateVehicleLimits(limits);
+  std::vector<EgoControl> controls(steps);
+  // δ evolves exactly as δ + ω·dt inside the bounds, so the steering rate that brings it back to
+  // 0 can be planned ahead of the rollout.
+  double steering =
+      std::clamp(start.steering_rad, -limits.max_steering_rad, limits.max_steering_rad);
+  for (EgoControl& control : controls) {
+    control.acceleration_mps2 = std::max(-deceleration_mps2, limits.min_acceleration_mps2);
+    control.steering_rate_radps = std::clamp(-steering / step_s, -limits.max_steering_rate_radps,
+                                             limits.max_steering_rate_radps);
+    steering += control.steering_rate_radps * step_s;
+  }
+  return RolloutTrajectory(start, controls, step_s, limits);
+}
+
+const char* PlanStatusName(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::kOk:
+      return "ok";
+    case PlanStatus::kFallback:
+      return "fallback";
+  }
+  return "unknown";
+}
+
+std::vector<Vec2> PlanningReferencePath(const Scene& scene) {
+  const AgentState& now = scene.ego().states[scene.current_index()];
+  if (scene.goal()) {
+    const ArcLengthPath route(scene.goal()->route);
+    if (!route.empty()) {
+      double s0 = 0.0, lateral = 0.0;
+      route.Project(now.position(), &s0, &lateral);
+      std::vector<Vec2> path{route.PointAt(s0)};
+      double s = 0.0;
+      for (std::size_t i = 1; i < route.points().size(); ++i) {
+        s += Distance(route.points()[i - 1], route.points()[i]);
+        if (s > s0 + 1e-6) path.push_back(route.points()[i]);
+      }
+      // Beyond the route's end the path goes straight on, so that a horizon that reaches past
+      // the goal still has a direction to follow.
+      path.push_back(route.PointAt(route.length() + 50.0));
+      if (ArcLengthPath(path).length() > 1.0) return path;
+    }
+  }
+  const Vec2 axis{std::cos(now.heading), std::sin(now.heading)};
+  return {now.position() - axis * 5.0, now.position() + axis * 200.0};
+}
+
+PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
+                          const PlannerOptions& options) {
+  ValidatePlannerOptions(options);
+  const Clock::time_point cycle_start = Clock::now();
+  const VehicleLimits& limits = options.sampler.limits;
+  const EgoState start = StartState(scene, limits);
+  const AgentState& ego_now = scene.ego().states[scene.current_index()];
+  const int steps =
+      static_cast<int>(std::lround(options.sampler.horizon_s / options.sampler.step_s));
+
+  PlanResult result;
+  CountHypotheses(scene, set, &result.load);
+  std::vector<Vec2> reference_path;
+  collision::CollisionWorld world;
+  auto finish = [&](PlanResult* r) {
+    r->load.collision_checks = world.collision_checks();
+    r->load.collision_objects = static_cast<std::int64_t>(world.size());
+    r->load.total_ms = MillisecondsSince(cycle_start);
+  };
+  auto fall_back = [&](const std::string& reason) {
+    result.status = PlanStatus::kFallback;
+    result.reason = reason;
+    result.trajectory = BrakingTrajectory(start, limits, options.fallback_deceleration_mps2, steps,
+                                          options.sampler.step_s);
+    result.cost = 0.0;
+    result.cost_source = "fallback";
+    result.progress_m =
+        reference_path.empty() ? 0.0 : ProgressAlong(reference_path, result.trajectory);
+    finish(&result);
+    return result;
+  };
+
+  try {
+    reference_path = PlanningReferencePath(scene);
+    const Clock::time_point world_start = Clock::now();
+    world = BuildCollisionWorld(scene, set, options.world);
+    result.load.world_build_ms = MillisecondsSince(world_start);
+
+    SamplerOptions sampler = options.sampler;
+    sampler.forbid_weight_threshold = options.forbid_weight_threshold;
+    sampler.reference_speed_mps = ReferenceSpeed(scene, limits);
+    sampler.ego_length_m = ego_now.length;
+    sampler.ego_width_m = ego_now.width;
+    const double reserve_ms = options.refiner == "none" ? 0.0 : options.refinement_reserve_ms;
+    const double sampling_budget_ms =
+        options.deadline_ms - MillisecondsSince(cycle_start) - reserve_ms;
+    if (sampling_budget_ms < options.min_sampling_ms)
+      return fall_back("deadline: " + std::to_string(sampling_budget_ms) +
+                       " ms left for sampling after the world build");
+    sampler.deadline_ms = sampling_budget_ms;
+
+    const SamplerResult sampled = SampleTrajectory(start, reference_path, world, sampler);
+    result.load.sampling_ms = sampled.sampling_ms;
+    result.sampler_status = SamplerStatusName(sampled.status);
+    result.ompl_status = sampled.ompl_status;
+    if (sampled.status != SamplerStatus::kExactSolution &&
+        sampled.status != SamplerStatus::kApproximateSolution)
+      return fall_back(std::string("sampler: ") + SamplerStatusName(sampled.status));
+    const std::string sampler_issue =
+        VerifyTrajectory(sampled.trajectory, world, limits, ego_now.length, ego_now.width,
+                         options.forbid_weight_threshold);
+    if (!sampler_issue.empty())
+      return fall_back("sampler trajectory failed verification: " + sampler_issue);
+
+    result.status = PlanStatus::kOk;
+    result.trajectory = sampled.trajectory;
+    result.cost = -sampled.objective;
+    result.cost_source = "sampler";
+
+    // Refinement: whatever it does, the sampler's verified trajectory stays the answer unless
+    // the refined one verifies too.
+    const Clock::time_point refinement_start = Clock::now();
+    const double refinement_budget_ms = options.deadline_ms - MillisecondsSince(cycle_start);
+    if (options.refiner == "none") {
+      result.refinement_status = RefinementStatusName(RefinementStatus::kSkipped);
+    } else if (refinement_budget_ms <= 0.0) {
+      result.refinement_status = "skipped: deadline spent";
+    } else {
+      RefinementProblem problem;
+      problem.start = start;
+      problem.warm_start = sampled.trajectory;
+      problem.limits = limits;
+      problem.ego_length_m = ego_now.length;
+      problem.ego_width_m = ego_now.width;
+      problem.reference_path = reference_path;
+      problem.reference_speed_mps = sampler.reference_speed_mps;
+      problem.obstacles = SelectRefinementObstacles(world, sampled.trajectory, options);
+      RefinementOptions refinement = options.refinement;
+      refinement.max_wall_time_s =
+          std::min(refinement.max_wall_time_s, refinement_budget_ms / 1000.0);
+      const std::unique_ptr<Refiner> refiner = MakeRefiner(options.refiner);
+      const RefinementResult refined = refiner->Refine(problem, refinement);
+      result.load.refinement_iterations = refined.iterations;
+      result.refinement_status = RefinementStatusName(refined.status);
+      const bool converged = refined.status == RefinementStatus::kSolved ||
+                             refined.status == RefinementStatus::kAcceptable ||
+                             refined.status == RefinementStatus::kMaxIterations ||
+                             refined.status == RefinementStatus::kTimeLimit;
+      if (converged) {
+        const std::string issue =
+            VerifyTrajectory(refined.trajectory, world, limits, ego_now.length, ego_now.width,
+                             options.forbid_weight_threshold);
+        if (issue.empty()) {
+          result.trajectory = refined.trajectory;
+          result.cost = refined.cost;
+          result.cost_source = "refinement";
+        } else {
+          result.refinement_status += "; rejected: " + issue;
+          result.reason = "refined trajectory failed verification; returned the sampler's";
+        }
+      } else {
+        result.reason = "refinement " + result.refinement_status + " (" + refined.message +
+                        "); returned the sampler's trajectory";
+      }
+    }
+    result.load.refinement_ms = MillisecondsSince(refinement_start);
+    result.progress_m = ProgressAlong(reference_path, result.trajectory);
+    finish(&result);
+    return result;
+  } catch (const std::exception& e) {
+    return fall_back(std::string("exception: ") + e.what());
+  } catch (...) {
+    return fall_back("exception: unknown");
+  }
+}
+
+PlanningCycleResult RunPlanningCycle(const Scene& scene, const PlanningCycleOptions& options) {
+  ObservationOptions observation = options.observation;
+  if (!(options.occlusion_level >= 0.0 && options.occlusion_level <= 1.0))
+    throw std::invalid_argument("PlanningCycleOptions.occlusion_level = " +
+                                std::to_string(options.occlusion_level) + ": must be in [0, 1]");
+  observation.occlusion_level = options.occlusion_level;
+  ValidateObservationOptions(observation);
+  ValidatePlannerOptions(options.planner);
+  const std::unique_ptr<HypothesisPredictor> predictor =
+      MakeHypothesisPredictor(options.predictor, options.predictor_options);
+
+  PlanningCycleResult cycle;
+  const Clock::time_point prediction_start = Clock::now();
+  std::string failure;
+  try {
+    cycle.observation = Observe(scene, observation, options.seed);
+    cycle.hypotheses = predictor->Predict(scene, cycle.observation);
+  } catch (const std::exception& e) {
+    failure = std::string("prediction failed: ") + e.what();
+  } catch (...) {
+    failure = "prediction failed: unknown exception";
+  }
+  const double prediction_ms = MillisecondsSince(prediction_start);
+  if (failure.empty()) {
+    cycle.plan = PlanTrajectory(scene, cycle.hypotheses, options.planner);
+  } else {
+    // Nothing is known about the other agents: plan against an empty set and stop regardless.
+    cycle.hypotheses = HypothesisSet{};
+    cycle.hypotheses.predictor = options.predictor;
+    cycle.hypotheses.scenario_id = scene.scenario_id();
+    cycle.hypotheses.current_step = scene.current_index();
+    const EgoState start = StartState(scene, options.planner.sampler.limits);
+    const int steps = static_cast<int>(
+        std::lround(options.planner.sampler.horizon_s / options.planner.sampler.step_s));
+    cycle.plan.status = PlanStatus::kFallback;
+    cycle.plan.reason = failure;
+    cycle.plan.trajectory = BrakingTrajectory(start, options.planner.sampler.limits,
+                                              options.planner.fallback_deceleration_mps2, steps,
+                                              options.planner.sampler.step_s);
+  }
+  cycle.plan.load.prediction_ms = prediction_ms;
+  cycle.plan.load.total_ms += prediction_ms;
+  return cycle;
+}
+
+std::string PlanResultToJson(const PlanResult& result, const PlanJsonInfo& info) {
+  nlohmann::ordered_json j;
+  j["scenario_id"] = info.scenario_id;
+  j["predictor"] = info.predictor;
+  j["refiner"] = info.refiner;
+  j["deadline_ms"] = info.deadline_ms;
+  j["status"] = PlanStatusName(result.status);
+  j["reason"] = result.reason;
+  j["sampler_status"] = result.sampler_status;
+  j["ompl_status"] = result.ompl_status;
+  j["refinement_status"] = result.refinement_status;
+  j["cost"] = std::isfinite(result.cost) ? result.cost : 0.0;
+  j["cost_source"] = result.cost_source;
+  j["progress_m"] = result.progress_m;
+  nlohmann::ordered_json rows = nlohmann::ordered_json::array();
+  const EgoTrajectory& trajectory = result.trajectory;
+  for (std::size_t k = 0; k < trajectory.states.size(); ++k) {
+    const EgoState& s = trajectory.states[k];
+    nlohmann::ordered_json row;
+    row["t"] = s.t_s;
+    row["x"] = s.x_m;
+    row["y"] = s.y_m;
+    row["heading"] = s.heading_rad;
+    row["speed"] = s.speed_mps;
+    row["acceleration"] =
+        k < trajectory.controls.size() ? trajectory.controls[k].acceleration_mps2 : 0.0;
+    row["steering"] = s.steering_rad;
+    rows.push_back(std::move(row));
+  }
+  j["trajectory"] = std::move(rows);
+  const PlanLoad& load = result.load;
+  nlohmann::ordered_json l;
+  l["hypotheses"] = load.hypotheses;
+  l["hidden_hypotheses"] = load.hidden_hypotheses;
+  l["trajectories"] = load.trajectories;
+  l["collision_objects"] = load.collision_objects;
+  l["collision_checks"] = load.collision_checks;
+  l["times_ms"] = {{"prediction", load.prediction_ms},
+                   {"world_build", load.world_build_ms},
+                   {"sampling", load.sampling_ms},
+                   {"refinement", load.refinement_ms},
+                   {"total", load.total_ms}};
+  l["refinement_iterations"] = load.refinement_iterations;
+  j["load"] = std::move(l);
+  return j.dump(2) + "\n";
+}
+
+}  // namespace occplan::planners

@@ -1,0 +1,388 @@
+// Tests of the planning cycle: progress on a free road, stopping before a static obstacle,
+// yielding to a crossing hypothesis, the deadline, the fallback for a start in collision and for
+// an exception inside the cycle, the collision world's object count, the JSON schema, the
+// one-call API and the `occplan plan` command. Every returned trajectory is checked against the
+// motion model's bounds.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "occplan/planners/planner.h"
+#include "occplan/scenario/generator.h"
+#include "occplan/scene/scene.h"
+#include "test_utils.h"
+
+namespace occplan::planners {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::IsEmpty;
+
+constexpr double kSpeed = 8.0;  // Start and desired speed [m/s].
+
+MapFeature Feature(std::int64_t id, MapFeatureType type, std::vector<Vec2> points) {
+  MapFeature f;
+  f.id = id;
+  f.type = type;
+  f.points = std::move(points);
+  return f;
+}
+
+/// The ego at the origin heading +x at kSpeed on a straight road with edges at y = ±4 m, a goal
+/// 200 m ahead along the lane centre, plus `obstacles` (static obstacle polygons).
+Scene RoadScene(const std::vector<std::vector<Vec2>>& obstacles = {}) {
+  SceneData d = testing::MakeSceneData({});
+  for (AgentState& s : d.tracks[0].states) s = testing::MakeState(0, 0, 0, 4.5, 1.9, kSpeed, 0);
+  d.map_features.push_back(Feature(1, MapFeatureType::kRoadEdge, {{-20, 4}, {220, 4}}));
+  d.map_features.push_back(Feature(2, MapFeatureType::kRoadEdge, {{-20, -4}, {220, -4}}));
+  std::int64_t id = 10;
+  for (const auto& polygon : obstacles)
+    d.map_features.push_back(Feature(id++, MapFeatureType::kStaticObstacle, polygon));
+  PlanningGoal goal;
+  goal.position = {200, 0};
+  goal.desired_speed_mps = kSpeed;
+  goal.route = {{-10, 0}, {200, 0}};
+  d.goal = goal;
+  return Scene(std::move(d));
+}
+
+HypothesisSet EmptySet() {
+  HypothesisSet set;
+  set.predictor = "test";
+  set.scenario_id = "test";
+  set.current_step = kWomdCurrentIndex;
+  return set;
+}
+
+/// A 4.5 m × 2 m car crossing the road along +y at x = 16 m (where the ego at 8 m/s is at
+/// t = 2 s), on the lane centre at t = 2 s, at 6 m/s: it covers |y| < 2 m from about t = 1.3 s
+/// to 2.7 s.
+Hypothesis CrossingCar(double existence) {
+  Hypothesis h;
+  h.type = AgentType::kVehicle;
+  h.existence_probability = existence;
+  h.hidden = true;
+  h.position = {16, -12};
+  h.heading = M_PI / 2;
+  h.length_m = 4.5;
+  h.width_m = 2.0;
+  HypothesisMode mode;
+  for (int k = 1; k <= kHypothesisSteps; ++k) {
+    const double t = k * kHypothesisStepSeconds;
+    mode.positions.push_back({16, 6.0 * (t - 2.0)});
+    mode.headings.push_back(M_PI / 2);
+  }
+  h.modes.push_back(mode);
+  return h;
+}
+
+/// True when the ego's box at some state overlaps the hypothesis's box at the same time.
+bool OverlapsHypothesis(const EgoTrajectory& trajectory, const Hypothesis& h, double length,
+                        double width) {
+  for (std::size_t k = 1; k < trajectory.states.size(); ++k) {
+    const HypothesisMode& mode = h.modes[0];
+    if (k - 1 >= mode.positions.size()) break;
+    const OrientedBox agent{mode.positions[k - 1], mode.headings[k - 1], h.length_m, h.width_m};
+    if (BoxesOverlap(EgoBox(trajectory.states[k], length, width), agent)) return true;
+  }
+  return false;
+}
+
+void ExpectValidTrajectory(const PlanResult& result, const VehicleLimits& limits = {}) {
+  ASSERT_FALSE(result.trajectory.states.empty());
+  EXPECT_THAT(CheckTrajectory(result.trajectory, limits), IsEmpty());
+  EXPECT_NEAR(result.trajectory.duration_s(), 4.0, 1e-9);
+}
+
+PlannerOptions FastOptions(const std::string& refiner = "none") {
+  PlannerOptions options;
+  options.refiner = refiner;
+  options.deadline_ms = 200.0;
+  options.refinement_reserve_ms = refiner == "none" ? 0.0 : 100.0;
+  options.refinement.max_wall_time_s = 0.1;
+  options.sampler.max_iterations = 3000;
+  return options;
+}
+
+TEST(PlannerTest, FreeRoadProgressesAboutSpeedTimesHorizon) {
+  for (const std::string refiner : {"none", "ipopt"}) {
+    SCOPED_TRACE(refiner);
+    const PlanResult result = PlanTrajectory(RoadScene(), EmptySet(), FastOptions(refiner));
+    EXPECT_EQ(result.status, PlanStatus::kOk) << result.reason;
+    ExpectValidTrajectory(result);
+    // 8 m/s for 4 s: 32 m when the speed is held. The sampler counts progress only up to the
+    // reference speed's 32 m, so it gains nothing by speeding up, but it is not penalised for it
+    // either (never beyond full throttle: 8 · 4 + 2.5 · 4² / 2 = 52 m); the refinement
+    // penalises the speed error and so holds the speed.
+    EXPECT_GT(result.progress_m, 0.8 * kSpeed * 4.0);
+    const VehicleLimits limits;
+    EXPECT_LT(result.progress_m, kSpeed * 4.0 + 0.5 * limits.max_acceleration_mps2 * 16.0);
+    if (refiner == "ipopt" && result.cost_source == "refinement") {
+      EXPECT_LT(result.progress_m, 1.1 * kSpeed * 4.0);
+    }
+    EXPECT_EQ(result.load.hypotheses, 0);
+    EXPECT_EQ(result.load.collision_objects, 2);  // the two road edges
+    EXPECT_GT(result.load.collision_checks, 0);
+  }
+}
+
+TEST(PlannerTest, StopsBeforeAStaticObstacleAcrossTheRoad) {
+  // A wall across the whole road from x = 20 m to 22 m.
+  const Scene scene = RoadScene({{{20, -5}, {22, -5}, {22, 5}, {20, 5}}});
+  const PlanResult result = PlanTrajectory(scene, EmptySet(), FastOptions("ipopt"));
+  EXPECT_EQ(result.status, PlanStatus::kOk) << result.reason;
+  ExpectValidTrajectory(result);
+  for (const EgoState& s : result.trajectory.states)
+    for (const Vec2& corner : EgoBox(s, 4.5, 1.9).Corners()) EXPECT_LT(corner.x, 20.0);
+  // Braking at 4 m/s² from the last state still stops before the wall.
+  const EgoState& last = result.trajectory.states.back();
+  EXPECT_LT(last.x_m + 2.25 + last.speed_mps * last.speed_mps / (2.0 * 4.0), 20.0);
+}
+
+TEST(PlannerTest, YieldsToACrossingHypothesisWhereIgnoringItWouldCollide) {
+  const Hypothesis car = CrossingCar(1.0);
+  const PlanResult free = PlanTrajectory(RoadScene(), EmptySet(), FastOptions());
+  ASSERT_EQ(free.status, PlanStatus::kOk);
+  // Without the hypothesis the plan drives through where the car crosses...
+  EXPECT_TRUE(OverlapsHypothesis(free.trajectory, car, 4.5, 1.9));
+  HypothesisSet set = EmptySet();
+  set.hypotheses.push_back(car);
+  for (const std::string refiner : {"none", "ipopt"}) {
+    SCOPED_TRACE(refiner);
+    const PlanResult result = PlanTrajectory(RoadScene(), set, FastOptions(refiner));
+    EXPECT_EQ(result.status, PlanStatus::kOk) << result.reason;
+    ExpectValidTrajectory(result);
+    // ...with it the ego keeps clear of it.
+    EXPECT_FALSE(OverlapsHypothesis(result.trajectory, car, 4.5, 1.9));
+    EXPECT_EQ(result.load.hypotheses, 1);
+    EXPECT_EQ(result.load.hidden_hypotheses, 1);
+    EXPECT_EQ(result.load.trajectories, 1);
+    EXPECT_EQ(result.load.collision_objects, 2 + kHypothesisSteps);
+  }
+}
+
+TEST(PlannerTest, HonoursTheDeadline) {
+  HypothesisSet set = EmptySet();
+  set.hypotheses.push_back(CrossingCar(1.0));
+  PlannerOptions options;  // ipopt
+  options.deadline_ms = 30.0;
+  options.refinement_reserve_ms = 10.0;
+  options.sampler.max_iterations = 1000000;  // only the deadline stops sampling
+  const Scene scene = RoadScene();
+  const auto start = std::chrono::steady_clock::now();
+  const PlanResult result = PlanTrajectory(scene, set, options);
+  const double elapsed_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  ExpectValidTrajectory(result);
+  // A behaviour test with a generous margin for verification and a loaded machine.
+  EXPECT_LT(elapsed_ms, options.deadline_ms + 60.0);
+  EXPECT_LE(result.load.total_ms, elapsed_ms);
+  EXPECT_LT(result.load.world_build_ms + result.load.sampling_ms, options.deadline_ms + 15.0);
+}
+
+TEST(PlannerTest, StartInCollisionFallsBackToBraking) {
+  // A static obstacle around the ego itself.
+  const Scene scene = RoadScene({{{-3, -2}, {3, -2}, {3, 2}, {-3, 2}}});
+  PlanResult result;
+  ASSERT_NO_THROW(result = PlanTrajectory(scene, EmptySet(), FastOptions("ipopt")));
+  EXPECT_EQ(result.status, PlanStatus::kFallback);
+  EXPECT_THAT(result.reason, HasSubstr("invalid_start"));
+  EXPECT_EQ(result.cost_source, "fallback");
+  ExpectValidTrajectory(result);
+  EXPECT_NEAR(result.trajectory.states.back().speed_mps, 0.0, 1e-9);
+  EXPECT_LT(result.trajectory.states.back().t_s, 4.0 + 1e-9);
+}
+
+TEST(PlannerTest, AnExceptionInsideTheCycleIsAFallbackWithItsMessage) {
+  HypothesisSet set = EmptySet();
+  set.hypotheses.push_back(CrossingCar(1.0));
+  set.hypotheses[0].modes[0].probability = 1.5;  // breaks ValidateHypothesisSet
+  PlanResult result;
+  ASSERT_NO_THROW(result = PlanTrajectory(RoadScene(), set, FastOptions()));
+  EXPECT_EQ(result.status, PlanStatus::kFallback);
+  EXPECT_THAT(result.reason, HasSubstr("exception"));
+  EXPECT_THAT(result.reason, HasSubstr("probability"));
+  ExpectValidTrajectory(result);
+}
+
+TEST(PlannerTest, BadOptionsThrowNamingTheField) {
+  PlannerOptions options;
+  options.deadline_ms = 0.0;
+  EXPECT_THAT([&] { PlanTrajectory(RoadScene(), EmptySet(), options); },
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("deadline_ms")));
+  options = PlannerOptions{};
+  options.refiner = "gradient-descent";
+  EXPECT_THAT([&] { PlanTrajectory(RoadScene(), EmptySet(), options); },
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("gradient-descent")));
+  options = PlannerOptions{};
+  options.agent_discs = 0;
+  EXPECT_THROW(ValidatePlannerOptions(options), std::invalid_argument);
+  EXPECT_NO_THROW(ValidatePlannerOptions(PlannerOptions{}));
+}
+
+TEST(PlannerTest, BrakingTrajectoryStopsAndKeepsTheBounds) {
+  EgoState start;
+  start.speed_mps = kSpeed;
+  start.steering_rad = 0.1;  // lateral acceleration 8² · tan 0.1 / 2.8 ≈ 2.3 m/s², in bounds
+  const VehicleLimits limits;
+  const EgoTrajectory braking = BrakingTrajectory(start, limits, 4.0, 40, 0.1);
+  EXPECT_THAT(CheckTrajectory(braking, limits), IsEmpty());
+  ASSERT_EQ(braking.states.size(), 41u);
+  // 8 m/s at 4 m/s² stops after 2 s and 8 m (v²/2a); the steering returns to 0 at 0.6 rad/s.
+  EXPECT_NEAR(braking.states[20].speed_mps, 0.0, 1e-9);
+  EXPECT_NEAR(braking.states.back().steering_rad, 0.0, 1e-9);
+  EXPECT_LT(braking.PathLength(), 8.0 + 1e-6);
+  EXPECT_GT(braking.PathLength(), 7.5);
+}
+
+TEST(PlannerTest, CollisionWorldHoldsStaticObjectsAndEveryModeSlice) {
+  const Scene scene = RoadScene({{{30, -2}, {34, -2}, {34, 2}, {30, 2}}});
+  HypothesisSet set = EmptySet();
+  Hypothesis two_modes = CrossingCar(0.5);
+  two_modes.modes.push_back(two_modes.modes[0]);
+  two_modes.modes[0].probability = 0.75;
+  two_modes.modes[1].probability = 0.25;
+  set.hypotheses.push_back(two_modes);
+  set.hypotheses.push_back(CrossingCar(1.0));
+  Hypothesis ego = CrossingCar(1.0);
+  ego.hidden = false;
+  ego.track_index = scene.sdc_index();  // the ego's own hypothesis is skipped
+  set.hypotheses.push_back(ego);
+  const collision::CollisionWorld world = BuildCollisionWorld(scene, set, {});
+  // 2 road edges + 1 building + (2 + 1) modes × 40 slices.
+  EXPECT_EQ(world.size(), 3u + 3u * kHypothesisSteps);
+  int agent_objects = 0;
+  for (const collision::WorldObject& object : world.objects()) {
+    if (object.kind != collision::ObjectKind::kAgent) continue;
+    ++agent_objects;
+    EXPECT_NE(object.hypothesis_index, 2);
+    const double expected = object.hypothesis_index == 1 ? 1.0
+                            : object.mode_index == 0     ? 0.5 * 0.75
+                                                         : 0.5 * 0.25;
+    EXPECT_DOUBLE_EQ(object.weight, expected);
+    // Slice k stands for t = (k + 1) · 0.1 s.
+    EXPECT_NEAR(0.5 * (object.t_begin_s + object.t_end_s), (object.slice_index + 1) * 0.1, 1e-9);
+  }
+  EXPECT_EQ(agent_objects, 3 * kHypothesisSteps);
+}
+
+TEST(PlannerTest, JsonHoldsTheDocumentedKeysAndTheTrajectory) {
+  HypothesisSet set = EmptySet();
+  set.hypotheses.push_back(CrossingCar(1.0));
+  const PlanResult result = PlanTrajectory(RoadScene(), set, FastOptions());
+  const nlohmann::json j =
+      nlohmann::json::parse(PlanResultToJson(result, {"road", "test", "none", 200.0}));
+  for (const char* key : {"scenario_id", "predictor", "refiner", "deadline_ms", "status", "reason",
+                          "sampler_status", "ompl_status", "refinement_status", "cost",
+                          "cost_source", "progress_m", "trajectory", "load"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["status"], PlanStatusName(result.status));
+  EXPECT_EQ(j["scenario_id"], "road");
+  ASSERT_EQ(j["trajectory"].size(), result.trajectory.states.size());
+  for (std::size_t k = 0; k < result.trajectory.states.size(); ++k) {
+    const nlohmann::json& row = j["trajectory"][k];
+    const EgoState& s = result.trajectory.states[k];
+    EXPECT_DOUBLE_EQ(row["t"].get<double>(), s.t_s);
+    EXPECT_DOUBLE_EQ(row["x"].get<double>(), s.x_m);
+    EXPECT_DOUBLE_EQ(row["y"].get<double>(), s.y_m);
+    EXPECT_DOUBLE_EQ(row["heading"].get<double>(), s.heading_rad);
+    EXPECT_DOUBLE_EQ(row["speed"].get<double>(), s.speed_mps);
+    EXPECT_DOUBLE_EQ(row["steering"].get<double>(), s.steering_rad);
+    const double a = k < result.trajectory.controls.size()
+                         ? result.trajectory.controls[k].acceleration_mps2
+                         : 0.0;
+    EXPECT_DOUBLE_EQ(row["acceleration"].get<double>(), a);
+  }
+  const nlohmann::json& load = j["load"];
+  EXPECT_EQ(load["hypotheses"], 1);
+  EXPECT_EQ(load["hidden_hypotheses"], 1);
+  EXPECT_EQ(load["trajectories"], 1);
+  EXPECT_EQ(load["collision_objects"], result.load.collision_objects);
+  EXPECT_EQ(load["collision_checks"], result.load.collision_checks);
+  EXPECT_EQ(load["refinement_iterations"], result.load.refinement_iterations);
+  for (const char* key : {"prediction", "world_build", "sampling", "refinement", "total"})
+    EXPECT_TRUE(load["times_ms"].contains(key)) << key;
+  EXPECT_DOUBLE_EQ(load["times_ms"]["total"].get<double>(), result.load.total_ms);
+}
+
+TEST(PlanningCycleTest, RunsObservePredictPlanOnAGeneratedScene) {
+  const Scene scene = GenerateScene(GeneratorOptions{}, 1);
+  PlanningCycleOptions options;
+  options.planner = FastOptions("ipopt");
+  PlanningCycleResult cycle;
+  ASSERT_NO_THROW(cycle = RunPlanningCycle(scene, options));
+  EXPECT_EQ(cycle.hypotheses.predictor, "worst-case");
+  ExpectValidTrajectory(cycle.plan);
+  int expected_hypotheses = 0;
+  for (const Hypothesis& h : cycle.hypotheses.hypotheses)
+    if (h.track_index != scene.sdc_index()) ++expected_hypotheses;
+  EXPECT_EQ(cycle.plan.load.hypotheses, expected_hypotheses);
+  EXPECT_EQ(cycle.plan.load.hidden_hypotheses, cycle.hypotheses.HiddenCount());
+  EXPECT_GT(cycle.plan.load.prediction_ms, 0.0);
+  EXPECT_GE(cycle.plan.load.total_ms, cycle.plan.load.prediction_ms);
+
+  options.predictor = "crystal-ball";
+  EXPECT_THAT([&] { RunPlanningCycle(scene, options); },
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("crystal-ball")));
+  options.predictor = "worst-case";
+  options.occlusion_level = 1.5;
+  EXPECT_THROW(RunPlanningCycle(scene, options), std::invalid_argument);
+}
+
+// `occplan plan` end to end.
+TEST(PlanCommandTest, WritesPlanJsonWithTheDocumentedKeys) {
+  const std::string dir = testing::TempDir();
+  const std::string out = dir + "/plan.json";
+  const std::string picture = dir + "/plan.png";
+  const testing::CliResult run =
+      testing::RunCli({"plan", "generated:straight:3", "--predictor", "worst-case", "--refiner",
+                       "none", "--out", out, "--picture", picture});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const nlohmann::json j = nlohmann::json::parse(testing::ReadFile(out));
+  for (const char* key : {"status", "reason", "cost", "trajectory", "load"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["refiner"], "none");
+  EXPECT_EQ(j["predictor"], "worst-case");
+  ASSERT_EQ(j["trajectory"].size(), 41u);
+  for (const char* key : {"t", "x", "y", "heading", "speed", "acceleration", "steering"})
+    EXPECT_TRUE(j["trajectory"][0].contains(key)) << key;
+  for (const char* key : {"hypotheses", "hidden_hypotheses", "trajectories", "collision_objects",
+                          "collision_checks", "times_ms", "refinement_iterations"})
+    EXPECT_TRUE(j["load"].contains(key)) << key;
+  EXPECT_TRUE(std::filesystem::exists(picture));
+  EXPECT_THAT(run.out, HasSubstr("wrote"));
+}
+
+TEST(PlanCommandTest, BadFlagsGiveOneLineErrorsAndNoOutput) {
+  const std::string dir = testing::TempDir();
+  const std::string out = dir + "/plan.json";
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--predictor", "crystal-ball"}, "crystal-ball"},
+      {{"--predictor", "matchinformer"}, "--model"},
+      {{"--predictor", "worst-case", "--deadline-ms", "0"}, "--deadline-ms"},
+      {{"--predictor", "worst-case", "--occlusion-level", "1.5"}, "--occlusion-level"},
+      {{"--predictor", "worst-case", "--refiner", "newton"}, "newton"},
+  };
+  for (const auto& [flags, expected] : cases) {
+    std::vector<std::string> args = {"plan", "generated:straight:3", "--out", out};
+    args.insert(args.end(), flags.begin(), flags.end());
+    const testing::CliResult run = testing::RunCli(args);
+    SCOPED_TRACE(expected);
+    EXPECT_NE(run.exit_code, 0);
+    EXPECT_THAT(run.err, HasSubstr(expected));
+    EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
+    EXPECT_FALSE(std::filesystem::exists(out));
+  }
+}
+
+}  // namespace
+}  // namespace occplan::planners
