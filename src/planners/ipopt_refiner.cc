@@ -240,13 +240,8 @@ class IpoptRefiner : public Refiner {
                           const RefinementOptions& options) const override {
     const auto started = std::chrono::steady_clock::now();
     const RefinementNlp nlp(problem, options);
-    if (!nlp.start_violations().empty()) {
-      RefinementResult result =
-          FinishRefinement(nlp, problem, options, RefinementStatus::kInfeasible, {},
-                           "ipopt: not run, the start state violates a hard clearance", 0, started);
-      result.violated_constraints = nlp.start_violations();
-      return result;
-    }
+    if (auto refused = RefuseInfeasibleStart(nlp, problem, options, "ipopt", started))
+      return *refused;
 
     std::string log;  // Outlives the application and its journals.
     Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();

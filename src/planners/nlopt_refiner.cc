@@ -99,13 +99,8 @@ class NloptRefiner : public Refiner {
                           const RefinementOptions& options) const override {
     const auto started = std::chrono::steady_clock::now();
     const RefinementNlp nlp(problem, options);
-    if (!nlp.start_violations().empty()) {
-      RefinementResult result =
-          FinishRefinement(nlp, problem, options, RefinementStatus::kInfeasible, {},
-                           "nlopt: not run, the start state violates a hard clearance", 0, started);
-      result.violated_constraints = nlp.start_violations();
-      return result;
-    }
+    if (auto refused = RefuseInfeasibleStart(nlp, problem, options, "nlopt", started))
+      return *refused;
     Callbacks callbacks;
     callbacks.nlp = &nlp;
     callbacks.g.resize(nlp.num_constraints());

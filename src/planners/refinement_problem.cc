@@ -684,6 +684,17 @@ class NoRefiner : public Refiner {
 };
 
 }  // namespace
+std::optional<RefinementResult> RefuseInfeasibleStart(
+    const RefinementNlp& nlp, const RefinementProblem& problem, const RefinementOptions& options,
+    const std::string& backend, std::chrono::steady_clock::time_point started) {
+  if (nlp.start_violations().empty()) return std::nullopt;
+  RefinementResult result = FinishRefinement(
+      nlp, problem, options, RefinementStatus::kInfeasible, {},
+      backend + ": not run, the start state violates a hard clearance", 0, started);
+  result.violated_constraints = nlp.start_violations();
+  return result;
+}
+
 }  // namespace internal
 
 Refiner::~Refiner() = default;

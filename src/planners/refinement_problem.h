@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -119,6 +120,12 @@ RefinementResult FinishRefinement(const RefinementNlp& nlp, const RefinementProb
                                   const RefinementOptions& options, RefinementStatus status,
                                   const std::vector<double>& final_point, std::string message,
                                   int iterations, std::chrono::steady_clock::time_point started);
+
+/// When the start state already violates a hard clearance, the kInfeasible result a backend
+/// named `backend` returns without solving (the violations listed); nullopt otherwise.
+std::optional<RefinementResult> RefuseInfeasibleStart(
+    const RefinementNlp& nlp, const RefinementProblem& problem, const RefinementOptions& options,
+    const std::string& backend, std::chrono::steady_clock::time_point started);
 
 std::unique_ptr<Refiner> MakeIpoptRefiner();
 std::unique_ptr<Refiner> MakeNloptRefiner();
