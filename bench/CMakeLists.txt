@@ -5,4 +5,6 @@ foreach(source ${OCCPLAN_BENCH_SOURCES})
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE occplan benchmark::benchmark benchmark::benchmark_main
                         occplan_warnings)
+  # Where the shipped checkpoints (models/) are, for the benchmarks that load them.
+  target_compile_definitions(${name} PRIVATE OCCPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()

@@ -4,6 +4,11 @@
 // alone. Counters per cycle: collision objects and checks, refinement iterations, progress [m],
 // and 1 when the cycle fell back.
 //
+// BM_Cycle/<predictor> is the figure: one full cycle per predictor on the same scene and
+// observation (occlusion level 1), with prediction (observe → predict → plan) and without it
+// (plan from hypotheses made once), so the planner load of each predictor shows side by side.
+// The learned predictors load the shipped checkpoints in models/.
+//
 //   taskset -c 1 build-pln/bench/planner_bench --benchmark_repetitions=5
 //   --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
@@ -11,6 +16,7 @@
 #include <memory>
 #include <string>
 
+#include "occplan/model/informer.h"
 #include "occplan/perception/observation.h"
 #include "occplan/planners/planner.h"
 #include "occplan/predict/hypothesis_predictor.h"
@@ -69,5 +75,51 @@ void BM_BuildCollisionWorld(benchmark::State& state) {
   state.counters["objects"] = static_cast<double>(objects);
 }
 BENCHMARK(BM_BuildCollisionWorld)->Unit(benchmark::kMillisecond);
+
+std::unique_ptr<occplan::HypothesisPredictor> PredictorByName(const std::string& name) {
+  occplan::HypothesisPredictorOptions options;
+  if (name == "matchinformer" || name == "sceneinformer")
+    options.checkpoint = std::string(OCCPLAN_SOURCE_DIR) + "/models/" + name + "-small.pt";
+  return occplan::MakeHypothesisPredictor(name, options);
+}
+
+void BM_Cycle(benchmark::State& state, const std::string& predictor_name, bool with_prediction) {
+  occplan::model::SetComputeThreads(1);  // One core, as the other figures.
+  occplan::model::TuneAllocatorForModel();
+  const Fixture& fixture = DefaultScene();
+  const std::unique_ptr<occplan::HypothesisPredictor> predictor = PredictorByName(predictor_name);
+  const occplan::Observation observation = occplan::Observe(fixture.scene, {}, 0);
+  const HypothesisSet once = predictor->Predict(fixture.scene, observation);
+  const PlannerOptions options;
+  PlanResult result;
+  HypothesisSet hypotheses = once;
+  for (auto _ : state) {
+    if (with_prediction) {
+      const occplan::Observation seen = occplan::Observe(fixture.scene, {}, 0);
+      hypotheses = predictor->Predict(fixture.scene, seen);
+    }
+    result = occplan::planners::PlanTrajectory(fixture.scene, hypotheses, options);
+    benchmark::DoNotOptimize(result.trajectory.states.data());
+  }
+  state.counters["hypotheses"] = once.hypotheses.size();
+  state.counters["hidden"] = once.HiddenCount();
+  state.counters["trajectories"] = once.TrajectoryCount();
+  state.counters["objects"] = static_cast<double>(result.load.collision_objects);
+  state.counters["checks"] = static_cast<double>(result.load.collision_checks);
+  state.counters["progress_m"] = result.progress_m;
+  state.counters["fallback"] = result.status == occplan::planners::PlanStatus::kFallback;
+}
+BENCHMARK_CAPTURE(BM_Cycle, matchinformer_plan, std::string("matchinformer"), false)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Cycle, matchinformer_full, std::string("matchinformer"), true)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Cycle, sceneinformer_plan, std::string("sceneinformer"), false)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Cycle, sceneinformer_full, std::string("sceneinformer"), true)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Cycle, worst_case_plan, std::string("worst-case"), false)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Cycle, worst_case_full, std::string("worst-case"), true)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
