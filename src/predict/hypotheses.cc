@@ -243,6 +243,20 @@ Vec2 ObservedVelocity(const Scene& scene, const Observation& observation, int tr
   return (now.position() - states[before].position()) * (1.0 / dt);
 }
 
+Hypothesis CertainHypothesis(AgentType type, const AgentState& state, int track_index,
+                             bool hidden) {
+  Hypothesis h;
+  h.type = type;
+  h.existence_probability = 1.0;
+  h.position = state.position();
+  h.heading = state.heading;
+  h.length_m = state.length;
+  h.width_m = state.width;
+  h.hidden = hidden;
+  h.track_index = track_index;
+  return h;
+}
+
 Hypothesis ObservedConstantVelocityHypothesis(const Scene& scene, const Observation& observation,
                                               int track_index, const HypothesisOptions& options) {
   const Track& observed = observation.observed_tracks.at(track_index);
@@ -251,15 +265,7 @@ Hypothesis ObservedConstantVelocityHypothesis(const Scene& scene, const Observat
                                 " is not observed at the current step");
   }
   const AgentState& now = observed.states.back();
-  Hypothesis h;
-  h.type = scene.track(track_index).type;
-  h.existence_probability = 1.0;
-  h.position = now.position();
-  h.heading = now.heading;
-  h.length_m = now.length;
-  h.width_m = now.width;
-  h.hidden = false;
-  h.track_index = track_index;
+  Hypothesis h = CertainHypothesis(scene.track(track_index).type, now, track_index, false);
   h.modes.push_back(ConstantVelocityMode(
       h.position, h.heading, ObservedVelocity(scene, observation, track_index), options));
   return h;

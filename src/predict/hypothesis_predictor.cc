@@ -91,15 +91,7 @@ HypothesisMode TrueFutureMode(const Scene& scene, int track) {
 /// A hypothesis with the true track's current box and its true future.
 Hypothesis TrueHypothesis(const Scene& scene, int track, bool hidden) {
   const AgentState& now = scene.track(track).states[scene.current_index()];
-  Hypothesis h;
-  h.type = scene.track(track).type;
-  h.existence_probability = 1.0;
-  h.position = now.position();
-  h.heading = now.heading;
-  h.length_m = now.length;
-  h.width_m = now.width;
-  h.hidden = hidden;
-  h.track_index = track;
+  Hypothesis h = CertainHypothesis(scene.track(track).type, now, track, hidden);
   h.modes.push_back(TrueFutureMode(scene, track));
   return h;
 }

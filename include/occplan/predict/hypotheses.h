@@ -120,6 +120,10 @@ HypothesisMode ConstantVelocityMode(const Vec2& position, double heading, const 
 /// the time between them (sources that leave velocities at zero), otherwise zero.
 Vec2 ObservedVelocity(const Scene& scene, const Observation& observation, int track_index);
 
+/// A hypothesis that exists for certain (probability 1) with the box of `state` [m, rad, scene
+/// frame], standing for track `track_index`, and no modes yet.
+Hypothesis CertainHypothesis(AgentType type, const AgentState& state, int track_index, bool hidden);
+
 /// The observed agent `track_index` (one of Observation::observed_agents) as a hypothesis:
 /// existence 1, box and pose from its current observed state, one constant-velocity mode.
 Hypothesis ObservedConstantVelocityHypothesis(const Scene& scene, const Observation& observation,
