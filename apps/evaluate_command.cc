@@ -178,12 +178,7 @@ std::vector<std::string> WritePlots(const eval::EvaluationResult& r, double thre
       level_series.y.push_back(row.confusion_2m.Mcc());
       positive_series.y.push_back(row.PositivesPerHidden());
       if (pooled.empty()) pooled.resize(row.confusion.size());
-      for (std::size_t k = 0; k < row.confusion.size(); ++k) {
-        pooled[k].tp += row.confusion[k].tp;
-        pooled[k].fp += row.confusion[k].fp;
-        pooled[k].fn += row.confusion[k].fn;
-        pooled[k].tn += row.confusion[k].tn;
-      }
+      for (std::size_t k = 0; k < row.confusion.size(); ++k) pooled[k] += row.confusion[k];
       if (positives.series.empty())
         positives.categories.push_back(fmt::format("{:g} %", 100.0 * row.level));
     }

@@ -43,10 +43,26 @@ EgoState StartState(const Scene& scene, const VehicleLimits& limits) {
   return start;
 }
 
+/// The goal's desired speed (finite and >= 0: Scene::Validate), else PlanningGoal's default.
 double ReferenceSpeed(const Scene& scene, const VehicleLimits& limits) {
-  const double desired = scene.goal() ? scene.goal()->desired_speed_mps : 8.0;
-  if (!std::isfinite(desired)) return std::clamp(8.0, limits.min_speed_mps, limits.max_speed_mps);
+  const double desired =
+      scene.goal() ? scene.goal()->desired_speed_mps : PlanningGoal{}.desired_speed_mps;
   return std::clamp(desired, limits.min_speed_mps, limits.max_speed_mps);
+}
+
+/// The braking answer of a cycle that found nothing usable: status fallback with the reason.
+PlanResult FallbackPlan(const Scene& scene, const PlannerOptions& options,
+                        const std::string& reason) {
+  const SamplerOptions& sampler = options.sampler;
+  PlanResult plan;
+  plan.status = PlanStatus::kFallback;
+  plan.reason = reason;
+  plan.trajectory = BrakingTrajectory(
+      StartState(scene, sampler.limits), sampler.limits, options.fallback_deceleration_mps2,
+      static_cast<int>(std::lround(sampler.horizon_s / sampler.step_s)), sampler.step_s);
+  plan.cost = 0.0;
+  plan.cost_source = "fallback";
+  return plan;
 }
 
 /// Empty when the trajectory keeps the limits and touches no forbidden object at any of its
@@ -266,8 +282,6 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
   const VehicleLimits& limits = options.sampler.limits;
   const EgoState start = StartState(scene, limits);
   const AgentState& ego_now = scene.ego().states[scene.current_index()];
-  const int steps =
-      static_cast<int>(std::lround(options.sampler.horizon_s / options.sampler.step_s));
 
   PlanResult result;
   CountHypotheses(scene, set, &result.load);
@@ -279,16 +293,14 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
     r->load.total_ms = MillisecondsSince(cycle_start);
   };
   auto fall_back = [&](const std::string& reason) {
-    result.status = PlanStatus::kFallback;
-    result.reason = reason;
-    result.trajectory = BrakingTrajectory(start, limits, options.fallback_deceleration_mps2, steps,
-                                          options.sampler.step_s);
-    result.cost = 0.0;
-    result.cost_source = "fallback";
-    result.progress_m =
-        reference_path.empty() ? 0.0 : ProgressAlong(reference_path, result.trajectory);
-    finish(&result);
-    return result;
+    PlanResult fallback = FallbackPlan(scene, options, reason);
+    fallback.load = result.load;
+    fallback.sampler_status = result.sampler_status;
+    fallback.ompl_status = result.ompl_status;
+    fallback.progress_m =
+        reference_path.empty() ? 0.0 : ProgressAlong(reference_path, fallback.trajectory);
+    finish(&fallback);
+    return fallback;
   };
 
   try {
@@ -416,14 +428,7 @@ PlanningCycleResult RunPlanningCycle(const Scene& scene, const PlanningCycleOpti
     cycle.hypotheses.predictor = options.predictor;
     cycle.hypotheses.scenario_id = scene.scenario_id();
     cycle.hypotheses.current_step = scene.current_index();
-    const EgoState start = StartState(scene, options.planner.sampler.limits);
-    const int steps = static_cast<int>(
-        std::lround(options.planner.sampler.horizon_s / options.planner.sampler.step_s));
-    cycle.plan.status = PlanStatus::kFallback;
-    cycle.plan.reason = failure;
-    cycle.plan.trajectory = BrakingTrajectory(start, options.planner.sampler.limits,
-                                              options.planner.fallback_deceleration_mps2, steps,
-                                              options.planner.sampler.step_s);
+    cycle.plan = FallbackPlan(scene, options.planner, failure);
   }
   cycle.plan.load.prediction_ms = prediction_ms;
   cycle.plan.load.total_ms += prediction_ms;
