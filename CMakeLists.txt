@@ -96,7 +96,7 @@ occplan_add_module(predict DEPENDS occplan_model occplan_train
 # The planning stack: hypotheses → collision world → OMPL sampler → Ipopt / NLopt refinement.
 occplan_add_module(planners DEPENDS occplan_scene occplan_perception occplan_collision
                    occplan_predict PRIVATE_DEPENDS occplan_ompl PkgConfig::IPOPT NLopt::nlopt
-                   nlohmann_json::nlohmann_json)
+                   nlohmann_json::nlohmann_json yaml-cpp)
 
 # The umbrella target users link: occplan::occplan.
 add_library(occplan INTERFACE)

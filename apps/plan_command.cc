@@ -13,6 +13,7 @@
 
 #include "cli_common.h"
 #include "occplan/planners/planner.h"
+#include "occplan/planners/planner_config.h"
 #include "occplan/predict/hypothesis_predictor.h"
 #include "occplan/render/layers.h"
 #include "occplan/render/picture.h"
@@ -31,6 +32,10 @@ struct PlanFlags {
   double deadline_ms = 50.0;
   std::string out_path;
   std::string picture_path;
+  std::string config_path;
+  bool print_config = false;
+  bool deadline_given = false;  ///< --deadline-ms was on the command line.
+  bool refiner_given = false;   ///< --refiner was on the command line.
   ObserveFlags observe;
   InputFlags input_flags;
 };
@@ -145,6 +150,24 @@ void SavePlanPicture(const Scene& scene, const planners::PlanningCycleResult& cy
 }
 
 int RunPlan(const PlanFlags& flags) {
+  // The configuration file, then the flags given on the command line over it.
+  planners::PlannerConfig config;
+  if (!flags.config_path.empty()) config = planners::LoadPlannerConfig(flags.config_path);
+  if (flags.refiner_given) config.planner.refiner = flags.refiner;
+  if (flags.deadline_given) {
+    if (!(flags.deadline_ms > 0.0) || !std::isfinite(flags.deadline_ms))
+      throw std::runtime_error(fmt::format("--deadline-ms {} must be > 0", flags.deadline_ms));
+    config.planner.deadline_ms = flags.deadline_ms;
+    // The refinement keeps 40 % of the deadline (20 of the default 50 ms).
+    config.planner.refinement_reserve_ms = 0.4 * flags.deadline_ms;
+  }
+  if (flags.print_config) {
+    std::fputs(planners::PlannerConfigToYaml(config).c_str(), stdout);
+    return 0;
+  }
+  if (flags.input.empty()) throw std::runtime_error("INPUT is required (a scene; see --help)");
+  if (flags.out_path.empty()) throw std::runtime_error("--out FILE.json is required");
+  if (flags.predictor.empty()) throw std::runtime_error("--predictor NAME is required");
   // Every flag is checked before anything is computed or written.
   CheckOutputExtension(flags.out_path, {".json"});
   if (!flags.picture_path.empty()) CheckOutputExtension(flags.picture_path, {".png", ".svg"});
@@ -157,11 +180,9 @@ int RunPlan(const PlanFlags& flags) {
         fmt::format("--predictor {} needs --model FILE (a checkpoint written by occplan train)",
                     flags.predictor));
   const std::vector<std::string> refiners = planners::RefinerNames();
-  if (std::find(refiners.begin(), refiners.end(), flags.refiner) == refiners.end())
-    throw std::runtime_error(
-        fmt::format("--refiner '{}' is unknown (use {})", flags.refiner, JoinNames(refiners)));
-  if (!(flags.deadline_ms > 0.0) || !std::isfinite(flags.deadline_ms))
-    throw std::runtime_error(fmt::format("--deadline-ms {} must be > 0", flags.deadline_ms));
+  if (std::find(refiners.begin(), refiners.end(), config.planner.refiner) == refiners.end())
+    throw std::runtime_error(fmt::format("--refiner '{}' is unknown (use {})",
+                                         config.planner.refiner, JoinNames(refiners)));
   if (!(flags.observe.occlusion_level >= 0.0 && flags.observe.occlusion_level <= 1.0))
     throw std::runtime_error(
         fmt::format("--occlusion-level {} must be in [0, 1]", flags.observe.occlusion_level));
@@ -172,18 +193,18 @@ int RunPlan(const PlanFlags& flags) {
   options.seed = flags.observe.seed;
   options.predictor = flags.predictor;
   options.predictor_options.checkpoint = flags.model_path;
-  options.planner.refiner = flags.refiner;
-  options.planner.deadline_ms = flags.deadline_ms;
-  // The refinement keeps 40 % of the deadline (20 of the default 50 ms).
-  options.planner.refinement_reserve_ms = flags.refiner == "none" ? 0.0 : 0.4 * flags.deadline_ms;
+  options.predictor_options.hypotheses = config.hypotheses;
+  options.predictor_options.worst_case = config.worst_case;
+  options.planner = config.planner;
   planners::ValidatePlannerOptions(options.planner);
 
   const Scene scene = LoadSceneInput(flags.input, flags.input_flags.options);
   const planners::PlanningCycleResult cycle = planners::RunPlanningCycle(scene, options);
   const planners::PlanResult& plan = cycle.plan;
   WriteFileAtomically(flags.out_path,
-                      planners::PlanResultToJson(plan, {scene.scenario_id(), flags.predictor,
-                                                        flags.refiner, flags.deadline_ms}));
+                      planners::PlanResultToJson(
+                          plan, {scene.scenario_id(), flags.predictor, options.planner.refiner,
+                                 options.planner.deadline_ms}));
   if (!flags.picture_path.empty()) SavePlanPicture(scene, cycle, options, flags.picture_path);
 
   const planners::PlanLoad& load = plan.load;
@@ -215,22 +236,33 @@ CLI::App* AddPlanCommand(CLI::App& app, std::function<int()>* handler) {
   auto flags = std::make_shared<PlanFlags>();
   CLI::App* cmd = app.add_subcommand(
       "plan", "Plan the ego's trajectory around occlusions: observe, predict and plan one cycle");
-  cmd->add_option("INPUT", flags->input, kInputHelp)->required();
+  cmd->add_option("INPUT", flags->input, kInputHelp);
   cmd->add_option("--predictor", flags->predictor,
-                  "none, oracle, worst-case, matchinformer or sceneinformer")
-      ->required();
+                  "none, oracle, worst-case, matchinformer or sceneinformer (required)");
   cmd->add_option("--model", flags->model_path,
                   "Checkpoint of the learned predictors (models/*.pt)");
-  cmd->add_option("--deadline-ms", flags->deadline_ms,
-                  "Budget of world build + sampling + refinement in milliseconds")
-      ->capture_default_str();
-  cmd->add_option("--refiner", flags->refiner, "ipopt, nlopt or none")->capture_default_str();
-  cmd->add_option("--out", flags->out_path, "Plan JSON (docs/planner.md)")->required();
+  CLI::Option* deadline = cmd->add_option(
+      "--deadline-ms", flags->deadline_ms,
+      "Budget of the whole cycle in milliseconds (over the configuration's; the refinement "
+      "keeps 40 % of it)");
+  deadline->capture_default_str();
+  CLI::Option* refiner = cmd->add_option("--refiner", flags->refiner,
+                                         "ipopt, nlopt or none (over the configuration's)");
+  refiner->capture_default_str();
+  cmd->add_option("--config", flags->config_path,
+                  "Planner configuration YAML (configs/planner.yaml: every key and its default)");
+  cmd->add_flag("--print-config", flags->print_config,
+                "Print the configuration in effect (file and flags) as YAML and exit");
+  cmd->add_option("--out", flags->out_path, "Plan JSON (docs/planner.md) (required)");
   cmd->add_option("--picture", flags->picture_path,
                   "Also draw the scene, hypotheses and plan (.png or .svg)");
   flags->observe.AddTo(cmd);
   flags->input_flags.AddTo(cmd);
-  cmd->callback([flags, handler] { *handler = [flags] { return RunPlan(*flags); }; });
+  cmd->callback([flags, handler, deadline, refiner] {
+    flags->deadline_given = deadline->count() > 0;
+    flags->refiner_given = refiner->count() > 0;
+    *handler = [flags] { return RunPlan(*flags); };
+  });
   return cmd;
 }
 

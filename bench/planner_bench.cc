@@ -93,6 +93,8 @@ void BM_Cycle(benchmark::State& state, const std::string& predictor_name, bool w
   const PlannerOptions options;
   PlanResult result;
   HypothesisSet hypotheses = once;
+  double world_ms = 0.0, sampling_ms = 0.0, refinement_ms = 0.0, refine_iters = 0.0;
+  double total_ms = 0.0, refined = 0.0;
   for (auto _ : state) {
     if (with_prediction) {
       const occplan::Observation seen = occplan::Observe(fixture.scene, {}, 0);
@@ -100,7 +102,23 @@ void BM_Cycle(benchmark::State& state, const std::string& predictor_name, bool w
     }
     result = occplan::planners::PlanTrajectory(fixture.scene, hypotheses, options);
     benchmark::DoNotOptimize(result.trajectory.states.data());
+    world_ms += result.load.world_build_ms;
+    sampling_ms += result.load.sampling_ms;
+    refinement_ms += result.load.refinement_ms;
+    refine_iters += result.load.refinement_iterations;
+    total_ms += result.load.total_ms;
+    refined += result.cost_source == "refinement" ? 1.0 : 0.0;
   }
+  // Stage times and refinement iterations: means over the benchmark's iterations.
+  const auto mean = [](double total) {
+    return benchmark::Counter(total, benchmark::Counter::kAvgIterations);
+  };
+  state.counters["world_ms"] = mean(world_ms);
+  state.counters["sampling_ms"] = mean(sampling_ms);
+  state.counters["refine_ms"] = mean(refinement_ms);
+  state.counters["refine_iters"] = mean(refine_iters);
+  state.counters["total_ms"] = mean(total_ms);  // The cycle's own figure (load.total_ms).
+  state.counters["refined"] = mean(refined);     // Share of cycles returning the refined plan.
   state.counters["hypotheses"] = once.hypotheses.size();
   state.counters["hidden"] = once.HiddenCount();
   state.counters["trajectories"] = once.TrajectoryCount();

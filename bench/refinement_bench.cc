@@ -76,6 +76,13 @@ void BM_NloptFreeRoad(benchmark::State& state) {
 void BM_IpoptCluttered(benchmark::State& state) {
   Refine(state, "ipopt", ClutteredRoad());
 }
+/// The same problem with one clearance row per hard obstacle and ego disc (the soft-minimum
+/// rows are exact here: one hard obstacle per step), to compare the two forms' cost.
+void BM_IpoptClutteredPerObstacleRows(benchmark::State& state) {
+  RefinementOptions options;
+  options.clearance_softmin_sharpness_per_m = 0.0;
+  Refine(state, "ipopt", ClutteredRoad(), options);
+}
 void BM_NloptCluttered(benchmark::State& state) {
   Refine(state, "nlopt", ClutteredRoad());
 }
@@ -97,6 +104,7 @@ void BM_NloptClutteredUnlimited(benchmark::State& state) {
 BENCHMARK(BM_IpoptFreeRoad)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NloptFreeRoad)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_IpoptCluttered)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_IpoptClutteredPerObstacleRows)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NloptCluttered)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NloptFreeRoadUnlimited)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_NloptClutteredUnlimited)->Unit(benchmark::kMillisecond)->Iterations(1);

@@ -122,19 +122,41 @@ void RunCycles(benchmark::State& state, const CollisionWorld& world,
   state.counters["objects"] = static_cast<double>(world.size());
 }
 
-SamplerOptions Deadline30ms() {
+/// The default options with a 30 ms deadline: sampling stops when the best solution stalls.
+SamplerOptions Default30ms() {
   SamplerOptions options;
   options.deadline_ms = 30.0;
   options.max_iterations = std::int64_t{1} << 40;
   return options;
 }
 
+/// Sampling for the whole 30 ms (no stall stop): the search's cost per iteration.
+SamplerOptions Deadline30ms() {
+  SamplerOptions options = Default30ms();
+  options.stall_solutions = 0;
+  return options;
+}
+
+/// Exactly `iterations` RRT iterations (no stall stop, no deadline in practice).
 SamplerOptions Budget(std::int64_t iterations) {
   SamplerOptions options;
   options.deadline_ms = 60000.0;
   options.max_iterations = iterations;
+  options.stall_solutions = 0;
   return options;
 }
+
+void BM_SamplerFreeRoadDefault(benchmark::State& state) {
+  static const CollisionWorld world(Road());
+  RunCycles(state, world, Default30ms());
+}
+BENCHMARK(BM_SamplerFreeRoadDefault)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_SamplerClutteredDefault(benchmark::State& state) {
+  static const CollisionWorld world(ClutteredRoad());
+  RunCycles(state, world, Default30ms());
+}
+BENCHMARK(BM_SamplerClutteredDefault)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_SamplerFreeRoadDeadline30ms(benchmark::State& state) {
   static const CollisionWorld world(Road());

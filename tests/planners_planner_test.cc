@@ -11,6 +11,7 @@
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -97,10 +98,58 @@ bool OverlapsHypothesis(const EgoTrajectory& trajectory, const Hypothesis& h, do
   return false;
 }
 
+/// The kinematic bicycle integrated independently of RolloutTrajectory (explicit Euler, 1,000
+/// sub-steps per 0.1 s step) with each step's stored control, against the trajectory's next
+/// state; and every bound checked on the states and controls directly.
+void ExpectIndependentlyIntegrable(const EgoTrajectory& trajectory, const VehicleLimits& limits) {
+  ASSERT_EQ(trajectory.controls.size() + 1, trajectory.states.size());
+  const double dt = trajectory.step_s;
+  const int substeps = 1000;
+  for (std::size_t k = 0; k < trajectory.controls.size(); ++k) {
+    const EgoControl& u = trajectory.controls[k];
+    const EgoState& from = trajectory.states[k];
+    const EgoState& to = trajectory.states[k + 1];
+    EXPECT_GE(u.acceleration_mps2, limits.min_acceleration_mps2 - 1e-9) << "step " << k;
+    EXPECT_LE(u.acceleration_mps2, limits.max_acceleration_mps2 + 1e-9) << "step " << k;
+    EXPECT_LE(std::fabs(u.steering_rate_radps), limits.max_steering_rate_radps + 1e-9)
+        << "step " << k;
+    double x = from.x_m, y = from.y_m, heading = from.heading_rad, v = from.speed_mps,
+           steering = from.steering_rad;
+    const double h = dt / substeps;
+    for (int i = 0; i < substeps; ++i) {
+      const double x_rate = v * std::cos(heading), y_rate = v * std::sin(heading);
+      const double heading_rate = v * std::tan(steering) / limits.wheelbase_m;
+      x += h * x_rate;
+      y += h * y_rate;
+      heading += h * heading_rate;
+      v += h * u.acceleration_mps2;
+      steering += h * u.steering_rate_radps;
+    }
+    EXPECT_NEAR(to.x_m, x, 0.01) << "step " << k;
+    EXPECT_NEAR(to.y_m, y, 0.01) << "step " << k;
+    EXPECT_NEAR(std::remainder(to.heading_rad - heading, 2.0 * M_PI), 0.0, 1e-3) << "step " << k;
+    EXPECT_NEAR(to.speed_mps, v, 1e-6) << "step " << k;
+    EXPECT_NEAR(to.steering_rad, steering, 1e-6) << "step " << k;
+    EXPECT_NEAR(to.t_s - from.t_s, dt, 1e-9) << "step " << k;
+  }
+  for (const EgoState& s : trajectory.states) {
+    EXPECT_GE(s.speed_mps, limits.min_speed_mps - 1e-9);
+    EXPECT_LE(s.speed_mps, limits.max_speed_mps + 1e-9);
+    EXPECT_LE(std::fabs(s.steering_rad), limits.max_steering_rad + 1e-9);
+  }
+  for (std::size_t k = 1; k < trajectory.states.size(); ++k) {
+    const EgoState& s = trajectory.states[k];
+    EXPECT_LE(std::fabs(s.speed_mps * s.speed_mps * std::tan(s.steering_rad) / limits.wheelbase_m),
+              limits.max_lateral_acceleration_mps2 * (1.0 + 1e-6) + 1e-6)
+        << "state " << k;
+  }
+}
+
 void ExpectValidTrajectory(const PlanResult& result, const VehicleLimits& limits = {}) {
   ASSERT_FALSE(result.trajectory.states.empty());
   EXPECT_THAT(CheckTrajectory(result.trajectory, limits), IsEmpty());
   EXPECT_NEAR(result.trajectory.duration_s(), 4.0, 1e-9);
+  ExpectIndependentlyIntegrable(result.trajectory, limits);
 }
 
 PlannerOptions FastOptions(const std::string& refiner = "none") {
@@ -183,10 +232,46 @@ TEST(PlannerTest, HonoursTheDeadline) {
   const double elapsed_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   ExpectValidTrajectory(result);
-  // A behaviour test with a generous margin for verification and a loaded machine.
-  EXPECT_LT(elapsed_ms, options.deadline_ms + 60.0);
+  // The verification and the world's teardown are budgeted inside the deadline; the margin is
+  // for a loaded machine (the timing figures are in planner_bench).
+  EXPECT_LT(elapsed_ms, options.deadline_ms + 20.0);
   EXPECT_LE(result.load.total_ms, elapsed_ms);
   EXPECT_LT(result.load.world_build_ms + result.load.sampling_ms, options.deadline_ms + 15.0);
+}
+
+TEST(PlannerTest, RefinementObstaclesCoverNearStaticObstaclesButNotBuildingsOrRoadEdges) {
+  // A parked car 4.5 × 1.9 m beside the lane (feature 10), a 20 × 10 m building beside it
+  // (feature 11), and a parked car 60 m away from the route (feature 12).
+  const Scene scene = RoadScene({{{10, 1.6}, {14.5, 1.6}, {14.5, 3.5}, {10, 3.5}},
+                                 {{20, 3.6}, {40, 3.6}, {40, 13.6}, {20, 13.6}},
+                                 {{10, 60}, {14.5, 60}, {14.5, 61.9}, {10, 61.9}}});
+  const collision::CollisionWorld world = BuildCollisionWorld(scene, EmptySet(), {});
+  EgoState start;
+  start.speed_mps = kSpeed;  // 8 m/s straight ahead: x from 0 to 32 m.
+  const EgoTrajectory warm_start =
+      RolloutTrajectory(start, std::vector<EgoControl>(40), 0.1, VehicleLimits{});
+  const PlannerOptions options;
+  const std::vector<RefinementObstacle> obstacles =
+      SelectRefinementObstacles(world, warm_start, options);
+  std::set<int> steps;
+  for (const RefinementObstacle& o : obstacles) {
+    EXPECT_EQ(o.label, "static obstacle 10");
+    EXPECT_TRUE(o.hard);
+    steps.insert(o.step);
+    // The discs cover the car and reach at most static_cover_excess_m beyond its long sides.
+    EXPECT_GE(o.center.x, 10.0);
+    EXPECT_LE(o.center.x, 14.5);
+    EXPECT_NEAR(o.center.y, 2.55, 1e-9);
+    EXPECT_LE(o.radius_m, 0.5 * 1.9 + options.static_cover_excess_m + 1e-9);
+  }
+  ASSERT_FALSE(obstacles.empty());
+  // Four discs at each step whose state is within 5 m of the car.
+  EXPECT_EQ(obstacles.size(), 4 * steps.size());
+  for (int k : steps) {
+    const double x = warm_start.states[k].x_m;
+    EXPECT_LT(x, 14.5 + options.obstacle_selection_radius_m + 1e-9);
+    EXPECT_GT(x, 10.0 - options.obstacle_selection_radius_m - 1e-9);
+  }
 }
 
 TEST(PlannerTest, StartInCollisionFallsBackToBraking) {
@@ -360,6 +445,41 @@ TEST(PlanCommandTest, WritesPlanJsonWithTheDocumentedKeys) {
     EXPECT_TRUE(j["load"].contains(key)) << key;
   EXPECT_TRUE(std::filesystem::exists(picture));
   EXPECT_THAT(run.out, HasSubstr("wrote"));
+}
+
+TEST(PlanCommandTest, PlansWithTheShippedMatchInformerCheckpoint) {
+  const std::string dir = testing::TempDir();
+  const std::string out = dir + "/plan-matchinformer.json";
+  const std::string model = std::string(OCCPLAN_SOURCE_DIR) + "/models/matchinformer-small.pt";
+  const testing::CliResult run = testing::RunCli(
+      {"plan", "generated:straight:3", "--predictor", "matchinformer", "--model", model,
+       "--refiner", "ipopt", "--deadline-ms", "200", "--out", out});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const nlohmann::json j = nlohmann::json::parse(testing::ReadFile(out));
+  EXPECT_EQ(j["predictor"], "matchinformer");
+  EXPECT_EQ(j["refiner"], "ipopt");
+  ASSERT_EQ(j["trajectory"].size(), 41u);
+  const nlohmann::json& load = j["load"];
+  // The model predicted hidden agents, each a hypothesis with its modes and slices.
+  EXPECT_GT(load["hidden_hypotheses"].get<int>(), 0);
+  EXPECT_GE(load["hypotheses"].get<int>(), load["hidden_hypotheses"].get<int>());
+  EXPECT_GE(load["trajectories"].get<int>(), load["hypotheses"].get<int>());
+  EXPECT_GT(load["collision_objects"].get<int>(), load["trajectories"].get<int>());
+  EXPECT_GT(load["times_ms"]["prediction"].get<double>(), 0.0);
+  EXPECT_LE(load["times_ms"]["world_build"].get<double>() +
+                load["times_ms"]["sampling"].get<double>() +
+                load["times_ms"]["refinement"].get<double>(),
+            load["times_ms"]["total"].get<double>());
+  // Whatever the outcome, the trajectory's rows keep the bounds.
+  EXPECT_TRUE(j["status"] == "ok" || j["status"] == "fallback") << j["status"];
+  const VehicleLimits limits;
+  for (const nlohmann::json& row : j["trajectory"]) {
+    EXPECT_GE(row["speed"].get<double>(), limits.min_speed_mps - 1e-9);
+    EXPECT_LE(row["speed"].get<double>(), limits.max_speed_mps + 1e-9);
+    EXPECT_LE(std::fabs(row["steering"].get<double>()), limits.max_steering_rad + 1e-9);
+    EXPECT_GE(row["acceleration"].get<double>(), limits.min_acceleration_mps2 - 1e-9);
+    EXPECT_LE(row["acceleration"].get<double>(), limits.max_acceleration_mps2 + 1e-9);
+  }
 }
 
 TEST(PlanCommandTest, BadFlagsGiveOneLineErrorsAndNoOutput) {

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -67,6 +68,17 @@ void AddObstaclesBeside(RefinementProblem* problem) {
   }
 }
 
+/// Adds two more hard obstacles at the middle step of `problem`'s warm start, so that the step's
+/// soft-minimum clearance rows stand for three obstacles.
+void CrowdTheMiddleStep(RefinementProblem* problem) {
+  const int k = static_cast<int>(problem->warm_start.controls.size()) / 2;
+  const EgoState& s = problem->warm_start.states[k];
+  const Vec2 left{-std::sin(s.heading_rad), std::cos(s.heading_rad)};
+  const Vec2 ahead{std::cos(s.heading_rad), std::sin(s.heading_rad)};
+  problem->obstacles.push_back({k, s.position() + left * 4.0 + ahead * 2.0, 0.6, 1.0, true, "a"});
+  problem->obstacles.push_back({k, s.position() - left * 4.2 - ahead * 1.0, 0.5, 1.0, true, "b"});
+}
+
 /// Smallest (distance − required) over every hard obstacle and ego disc of a trajectory [m].
 double WorstClearance(const RefinementProblem& problem, const RefinementOptions& options,
                       const EgoTrajectory& trajectory) {
@@ -125,6 +137,7 @@ TEST(RefinementTest, IpoptDerivativeCheckerFindsNoErrors) {
   // about 18 s of its own at the planner's 40 steps).
   RefinementProblem problem = CurvedProblem(12);
   AddObstaclesBeside(&problem);
+  CrowdTheMiddleStep(&problem);
   RefinementOptions options = Patient();
   options.derivative_test = true;
   options.max_iterations = 3;
@@ -142,10 +155,14 @@ TEST(RefinementTest, IpoptDerivativeCheckerFindsNoErrors) {
 }
 
 /// The NLP's derivatives against central differences at a random point (independent of Ipopt).
-TEST(RefinementTest, DerivativesMatchCentralDifferences) {
+class DerivativeTest : public ::testing::TestWithParam<double> {};
+
+TEST_P(DerivativeTest, DerivativesMatchCentralDifferences) {
   RefinementProblem problem = CurvedProblem();
   AddObstaclesBeside(&problem);
-  const RefinementOptions options;
+  CrowdTheMiddleStep(&problem);
+  RefinementOptions options;
+  options.clearance_softmin_sharpness_per_m = GetParam();
   const internal::RefinementNlp nlp(problem, options);
   const int n = nlp.num_variables(), m = nlp.num_constraints();
   std::mt19937 random(7);
@@ -213,6 +230,63 @@ TEST(RefinementTest, DerivativesMatchCentralDifferences) {
           << "Hessian (" << i << ", " << j << "): " << hessian[i * n + j] << " vs " << slope;
     }
   }
+}
+
+// One row per obstacle (0) and soft-minimum rows (10 per metre, the default).
+INSTANTIATE_TEST_SUITE_P(ClearanceRows, DerivativeTest, ::testing::Values(0.0, 10.0));
+
+/// " step K disc D" of a clearance label.
+std::string StepAndDisc(const std::string& label) {
+  return label.substr(label.rfind(" step "));
+}
+
+TEST(RefinementTest, SoftMinimumClearanceIsNeverAboveTheLeastGap) {
+  RefinementProblem problem = CurvedProblem();
+  AddObstaclesBeside(&problem);
+  CrowdTheMiddleStep(&problem);
+  RefinementOptions per_obstacle, soft;
+  per_obstacle.clearance_softmin_sharpness_per_m = 0.0;
+  soft.clearance_softmin_sharpness_per_m = 10.0;
+  const internal::RefinementNlp rows(problem, per_obstacle), softmin(problem, soft);
+  // 3 steps × 3 ego discs soft rows against 5 obstacles × 3 discs per-obstacle rows, beside the
+  // same dynamics and lateral rows.
+  EXPECT_EQ(rows.num_constraints() - softmin.num_constraints(), 5 * 3 - 3 * 3);
+  std::mt19937 random(11);
+  std::normal_distribution<double> noise(0.0, 0.5);
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<double> x = rows.initial_point();
+    for (double& v : x) v += noise(random);
+    std::vector<double> g_rows(rows.num_constraints()), g_soft(softmin.num_constraints());
+    rows.Constraints(x.data(), g_rows.data());
+    softmin.Constraints(x.data(), g_soft.data());
+    // Least gap and obstacle count per "step K disc D" from the per-obstacle rows.
+    std::map<std::string, std::pair<double, int>> least;
+    for (int i = 0; i < rows.num_constraints(); ++i) {
+      const std::string& label = rows.ConstraintLabel(i);
+      if (label.rfind("clearance ", 0) != 0) continue;
+      auto [it, inserted] = least.emplace(StepAndDisc(label), std::make_pair(INFINITY, 0));
+      it->second.first = std::min(it->second.first, g_rows[i] - rows.constraint_lower()[i]);
+      ++it->second.second;
+    }
+    int soft_rows = 0;
+    for (int i = 0; i < softmin.num_constraints(); ++i) {
+      const std::string& label = softmin.ConstraintLabel(i);
+      if (label.rfind("clearance ", 0) != 0) continue;
+      ++soft_rows;
+      const auto& [gap, count] = least.at(StepAndDisc(label));
+      EXPECT_LE(g_soft[i], gap + 1e-12) << label;
+      EXPECT_GE(g_soft[i], gap - std::log(count) / 10.0 - 1e-12) << label;
+      if (count == 1) {
+        EXPECT_NEAR(g_soft[i], gap, 1e-12) << label;
+      }
+    }
+    EXPECT_EQ(soft_rows, 9);
+  }
+  // The crowded step's rows name its three obstacles.
+  std::string labels;
+  for (int i = 0; i < softmin.num_constraints(); ++i) labels += softmin.ConstraintLabel(i) + "\n";
+  EXPECT_NE(labels.find("clearance 'parked car 20', 'a', 'b' step 20 disc 0\n"), std::string::npos)
+      << labels;
 }
 
 /// The midpoint rule against the RK4 rollout: the dynamics rows' residuals at a rollout are the

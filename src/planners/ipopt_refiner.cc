@@ -1,5 +1,6 @@
 // The Ipopt backend: the refinement NLP as an Ipopt::TNLP with the exact Hessian of the
 // Lagrangian, started from the warm start (warm_start_init_point), adaptive barrier update.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdarg>
@@ -135,8 +136,23 @@ class RefinementTnlp : public Ipopt::TNLP {
                              Number, Number, Number, Number, Index, const Ipopt::IpoptData*,
                              Ipopt::IpoptCalculatedQuantities*) override {
     iterations_ = iter;
+    // Ipopt checks its own time limit only before an iteration, so it overruns by up to one.
+    // Stop here instead when another iteration as long as the longest so far would end past
+    // the limit.
+    const auto now = std::chrono::steady_clock::now();
+    if (iter > 0) longest_iteration_ = std::max(longest_iteration_, now - last_callback_);
+    last_callback_ = now;
+    if (now + longest_iteration_ > time_limit_) {
+      stopped_for_time_ = true;
+      return false;
+    }
     return true;
   }
+
+  /// The wall-clock time by which the solve must have ended.
+  void set_time_limit(std::chrono::steady_clock::time_point limit) { time_limit_ = limit; }
+  /// True when intermediate_callback stopped the solve for the time limit.
+  bool stopped_for_time() const { return stopped_for_time_; }
 
   const std::vector<double>& final_point() const { return final_point_; }
   int iterations() const { return iterations_; }
@@ -145,6 +161,10 @@ class RefinementTnlp : public Ipopt::TNLP {
   const RefinementNlp& nlp_;
   std::vector<double> final_point_;
   int iterations_ = 0;
+  std::chrono::steady_clock::time_point time_limit_ = std::chrono::steady_clock::time_point::max();
+  std::chrono::steady_clock::time_point last_callback_;
+  std::chrono::steady_clock::duration longest_iteration_{0};
+  bool stopped_for_time_ = false;
 };
 
 const char* IpoptStatusName(Ipopt::ApplicationReturnStatus status) {
@@ -275,9 +295,15 @@ class IpoptRefiner : public Refiner {
     }
 
     Ipopt::SmartPtr<RefinementTnlp> tnlp = new RefinementTnlp(nlp);
+    tnlp->set_time_limit(started + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                       std::chrono::duration<double>(options.max_wall_time_s)));
     const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(tnlp);
+    const RefinementStatus refinement_status =
+        status == Ipopt::User_Requested_Stop && tnlp->stopped_for_time()
+            ? RefinementStatus::kTimeLimit
+            : StatusOf(status);
     RefinementResult result =
-        FinishRefinement(nlp, problem, options, StatusOf(status), tnlp->final_point(),
+        FinishRefinement(nlp, problem, options, refinement_status, tnlp->final_point(),
                          "ipopt: " + std::string(IpoptStatusName(status)) + " after " +
                              std::to_string(tnlp->iterations()) + " iterations",
                          tnlp->iterations(), started);

@@ -31,10 +31,29 @@ struct Callbacks {
   std::vector<double> g;         ///< Scratch: every constraint row.
   std::vector<double> jacobian;  ///< Scratch: the sparse Jacobian's values.
   int evaluations = 0;
+  /// Stops the optimiser early (nlopt::opt::force_stop).
+  nlopt::opt* optimizer = nullptr;
+  /// The wall-clock time by which the solve must have ended.
+  std::chrono::steady_clock::time_point time_limit = std::chrono::steady_clock::time_point::max();
+  /// Time of the previous objective evaluation, and the longest gap between two.
+  std::chrono::steady_clock::time_point last_evaluation;
+  std::chrono::steady_clock::duration longest_gap{0};
+  /// True when Objective stopped the solve for the time limit.
+  bool stopped_for_time = false;
 };
 
 double Objective(unsigned, const double* x, double* gradient, void* data) {
   auto* c = static_cast<Callbacks*>(data);
+  // NLopt checks maxtime only between evaluations, and one SLSQP step (its dense least-squares
+  // subproblem) can take tens of milliseconds: stop when another gap as long as the longest so
+  // far would end past the limit.
+  const auto now = std::chrono::steady_clock::now();
+  if (c->evaluations > 0) c->longest_gap = std::max(c->longest_gap, now - c->last_evaluation);
+  c->last_evaluation = now;
+  if (c->optimizer != nullptr && now + c->longest_gap > c->time_limit) {
+    c->stopped_for_time = true;
+    c->optimizer->force_stop();
+  }
   ++c->evaluations;
   if (gradient != nullptr) c->nlp->CostGradient(x, gradient);
   return c->nlp->Cost(x);
@@ -134,6 +153,10 @@ class NloptRefiner : public Refiner {
     optimizer.set_xtol_rel(options.tolerance);
     optimizer.set_maxeval(options.max_evaluations);
     optimizer.set_maxtime(options.max_wall_time_s);
+    callbacks.optimizer = &optimizer;
+    callbacks.time_limit =
+        started + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                      std::chrono::duration<double>(options.max_wall_time_s));
 
     std::vector<double> x = nlp.initial_point();
     double cost = 0.0;
@@ -148,6 +171,9 @@ class NloptRefiner : public Refiner {
         status = RefinementStatus::kTimeLimit;
       else
         status = RefinementStatus::kSolved;
+    } catch (const nlopt::forced_stop&) {
+      message = "nlopt SLSQP: stopped before the time limit";
+      status = RefinementStatus::kTimeLimit;
     } catch (const nlopt::roundoff_limited&) {
       // Progress stopped by rounding: the point is usually as good as it gets.
       message = "nlopt SLSQP: ROUNDOFF_LIMITED";

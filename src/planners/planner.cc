@@ -91,45 +91,6 @@ std::string VerifyTrajectory(const EgoTrajectory& trajectory,
   return "";
 }
 
-/// Discs of the agent slices near the warm start, one set per step (docs/planner.md).
-std::vector<RefinementObstacle> SelectRefinementObstacles(const collision::CollisionWorld& world,
-                                                          const EgoTrajectory& warm_start,
-                                                          const PlannerOptions& options) {
-  std::vector<RefinementObstacle> obstacles;
-  const double dt = warm_start.step_s;
-  for (std::size_t step = 1; step < warm_start.states.size(); ++step) {
-    const EgoState& state = warm_start.states[step];
-    const std::vector<int> near = world.ObjectsNear(
-        state.position(), options.obstacle_selection_radius_m, state.t_s, state.t_s, 0.0);
-    for (int index : near) {
-      const collision::WorldObject& object = world.objects()[index];
-      if (object.kind != collision::ObjectKind::kAgent) continue;
-      // The slice stands for the nearest step of its centre time: only that step's state is
-      // constrained against it.
-      const double center_time = 0.5 * (object.t_begin_s + object.t_end_s);
-      if (static_cast<int>(std::lround((center_time - warm_start.states[0].t_s) / dt)) !=
-          static_cast<int>(step))
-        continue;
-      std::vector<double> offsets;
-      double radius = 0.0;
-      EgoDiscCover(object.footprint.length, object.footprint.width, options.agent_discs, &offsets,
-                   &radius);
-      const Vec2 axis{std::cos(object.footprint.heading), std::sin(object.footprint.heading)};
-      for (double offset : offsets) {
-        RefinementObstacle disc;
-        disc.step = static_cast<int>(step);
-        disc.center = object.footprint.center + axis * offset;
-        disc.radius_m = radius;
-        disc.weight = object.weight;
-        disc.hard = object.weight >= options.forbid_weight_threshold;
-        disc.label = "hypothesis " + std::to_string(object.hypothesis_index) + " mode " +
-                     std::to_string(object.mode_index);
-        obstacles.push_back(std::move(disc));
-      }
-    }
-  }
-  return obstacles;
-}
 
 double ProgressAlong(const std::vector<Vec2>& path, const EgoTrajectory& trajectory) {
   const ArcLengthPath arc(path);
@@ -151,6 +112,69 @@ void CountHypotheses(const Scene& scene, const HypothesisSet& set, PlanLoad* loa
 
 }  // namespace
 
+std::vector<RefinementObstacle> SelectRefinementObstacles(const collision::CollisionWorld& world,
+                                                          const EgoTrajectory& warm_start,
+                                                          const PlannerOptions& options) {
+  std::vector<RefinementObstacle> obstacles;
+  const double dt = warm_start.step_s;
+  for (std::size_t step = 1; step < warm_start.states.size(); ++step) {
+    const EgoState& state = warm_start.states[step];
+    const std::vector<int> near = world.ObjectsNear(
+        state.position(), options.obstacle_selection_radius_m, state.t_s, state.t_s, 0.0);
+    for (int index : near) {
+      const collision::WorldObject& object = world.objects()[index];
+      int discs = options.agent_discs;
+      std::string label;
+      if (object.kind == collision::ObjectKind::kAgent) {
+        // The slice stands for the nearest step of its centre time: only that step's state is
+        // constrained against it.
+        const double center_time = 0.5 * (object.t_begin_s + object.t_end_s);
+        if (static_cast<int>(std::lround((center_time - warm_start.states[0].t_s) / dt)) !=
+            static_cast<int>(step))
+          continue;
+        label = "hypothesis " + std::to_string(object.hypothesis_index) + " mode " +
+                std::to_string(object.mode_index);
+      } else if (object.kind == collision::ObjectKind::kStaticObstacle) {
+        // Its footprint box (a polygon's bounding box: a cover of it) cut along its long side
+        // into pieces short enough that each piece's covering disc reaches at most
+        // static_cover_excess_m beyond the long sides; alive at every step. Wide ones
+        // (buildings) would be covered by discs reaching far beyond their ends: left to the
+        // sampler and the verification.
+        const double w = std::min(object.footprint.length, object.footprint.width);
+        const double l = std::max(object.footprint.length, object.footprint.width);
+        if (w > options.max_static_obstacle_width_m) continue;
+        const double e = options.static_cover_excess_m;
+        const double piece = 2.0 * std::sqrt((0.5 * w + e) * (0.5 * w + e) - 0.25 * w * w);
+        discs = std::clamp(static_cast<int>(std::ceil(l / piece - 1e-9)), 1,
+                           options.max_static_obstacle_discs);
+        label = "static obstacle " + std::to_string(object.map_feature_id);
+      } else {
+        continue;  // Road edges: the lateral cost and the verification keep the ego off them.
+      }
+      // The discs run along the box's longer side.
+      const bool along_length = object.footprint.length >= object.footprint.width;
+      const double long_side = along_length ? object.footprint.length : object.footprint.width;
+      const double short_side = along_length ? object.footprint.width : object.footprint.length;
+      const double axis_angle = object.footprint.heading + (along_length ? 0.0 : 0.5 * M_PI);
+      std::vector<double> offsets;
+      double radius = 0.0;
+      EgoDiscCover(long_side, short_side, discs, &offsets, &radius);
+      const Vec2 axis{std::cos(axis_angle), std::sin(axis_angle)};
+      for (double offset : offsets) {
+        RefinementObstacle disc;
+        disc.step = static_cast<int>(step);
+        disc.center = object.footprint.center + axis * offset;
+        disc.radius_m = radius;
+        disc.weight = object.weight;
+        disc.hard = object.weight >= options.forbid_weight_threshold;
+        disc.label = label;
+        obstacles.push_back(std::move(disc));
+      }
+    }
+  }
+  return obstacles;
+}
+
 void ValidatePlannerOptions(const PlannerOptions& options) {
   if (!(options.deadline_ms > 0.0) || !std::isfinite(options.deadline_ms))
     throw std::invalid_argument(FieldError("deadline_ms", options.deadline_ms, "must be > 0"));
@@ -158,6 +182,16 @@ void ValidatePlannerOptions(const PlannerOptions& options) {
         options.refinement_reserve_ms < options.deadline_ms))
     throw std::invalid_argument(FieldError("refinement_reserve_ms", options.refinement_reserve_ms,
                                            "must be in [0, deadline_ms)"));
+  if (!(options.verification_reserve_ms >= 0.0 &&
+        options.verification_reserve_ms < options.deadline_ms))
+    throw std::invalid_argument(FieldError("verification_reserve_ms",
+                                           options.verification_reserve_ms,
+                                           "must be in [0, deadline_ms)"));
+  if (!(options.teardown_reserve_us_per_object >= 0.0) ||
+      !std::isfinite(options.teardown_reserve_us_per_object))
+    throw std::invalid_argument(FieldError("teardown_reserve_us_per_object",
+                                           options.teardown_reserve_us_per_object,
+                                           "must be >= 0 and finite"));
   if (!(options.min_sampling_ms > 0.0) || !std::isfinite(options.min_sampling_ms))
     throw std::invalid_argument(
         FieldError("min_sampling_ms", options.min_sampling_ms, "must be > 0"));
@@ -166,6 +200,17 @@ void ValidatePlannerOptions(const PlannerOptions& options) {
         FieldError("forbid_weight_threshold", options.forbid_weight_threshold, "must be > 0"));
   if (options.agent_discs < 1)
     throw std::invalid_argument(FieldError("agent_discs", options.agent_discs, "must be >= 1"));
+  if (!(options.max_static_obstacle_width_m >= 0.0) ||
+      !std::isfinite(options.max_static_obstacle_width_m))
+    throw std::invalid_argument(FieldError("max_static_obstacle_width_m",
+                                           options.max_static_obstacle_width_m,
+                                           "must be >= 0 and finite"));
+  if (!(options.static_cover_excess_m > 0.0) || !std::isfinite(options.static_cover_excess_m))
+    throw std::invalid_argument(FieldError("static_cover_excess_m", options.static_cover_excess_m,
+                                           "must be > 0 and finite"));
+  if (options.max_static_obstacle_discs < 1)
+    throw std::invalid_argument(FieldError("max_static_obstacle_discs",
+                                           options.max_static_obstacle_discs, "must be >= 1"));
   if (!(options.obstacle_selection_radius_m >= 0.0) ||
       !std::isfinite(options.obstacle_selection_radius_m))
     throw std::invalid_argument(FieldError("obstacle_selection_radius_m",
@@ -290,6 +335,8 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
   auto finish = [&](PlanResult* r) {
     r->load.collision_checks = world.collision_checks();
     r->load.collision_objects = static_cast<std::int64_t>(world.size());
+    // The world's teardown is part of the cycle the caller waits for.
+    world = collision::CollisionWorld();
     r->load.total_ms = MillisecondsSince(cycle_start);
   };
   auto fall_back = [&](const std::string& reason) {
@@ -343,10 +390,16 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
     // Refinement: whatever it does, the sampler's verified trajectory stays the answer unless
     // the refined one verifies too.
     const Clock::time_point refinement_start = Clock::now();
-    const double refinement_budget_ms = options.deadline_ms - MillisecondsSince(cycle_start);
+    // What is left of the deadline once the refined trajectory's verification is paid for.
+    const double teardown_ms =
+        1e-3 * options.teardown_reserve_us_per_object * static_cast<double>(world.size());
+    const auto refinement_budget_ms = [&] {
+      return options.deadline_ms - options.verification_reserve_ms - teardown_ms -
+             MillisecondsSince(cycle_start);
+    };
     if (options.refiner == "none") {
       result.refinement_status = RefinementStatusName(RefinementStatus::kSkipped);
-    } else if (refinement_budget_ms <= 0.0) {
+    } else if (refinement_budget_ms() <= 0.0) {
       result.refinement_status = "skipped: deadline spent";
     } else {
       RefinementProblem problem;
@@ -360,7 +413,7 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
       problem.obstacles = SelectRefinementObstacles(world, sampled.trajectory, options);
       RefinementOptions refinement = options.refinement;
       refinement.max_wall_time_s =
-          std::min(refinement.max_wall_time_s, refinement_budget_ms / 1000.0);
+          std::min(refinement.max_wall_time_s, std::max(0.0, refinement_budget_ms()) / 1000.0);
       const std::unique_ptr<Refiner> refiner = MakeRefiner(options.refiner);
       const RefinementResult refined = refiner->Refine(problem, refinement);
       result.load.refinement_iterations = refined.iterations;

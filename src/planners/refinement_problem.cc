@@ -29,6 +29,9 @@ enum class TermKind {
   kDynamicsSteering,     ///< δ_{k+1}, δ_k, ω_k (linear).
   kLateralAcceleration,  ///< v_k, δ_k.
   kClearance,            ///< x_k, y_k, θ_k; p = centre x, centre y, disc offset.
+  /// x_k, y_k, θ_k; p = disc offset, β; NlpTerm::targets = (centre x, centre y, required
+  /// distance) per obstacle: the soft minimum of the disc's clearance gaps.
+  kClearanceSoftMin,
   kSpeedCost,            ///< v_k; p = weight, reference speed.
   kLateralCost,          ///< x_k, y_k; p = weight, segment start x, y, unit normal x, y.
   kSquareCost,           ///< a_k or ω_k; p = weight.
@@ -42,6 +45,8 @@ struct NlpTerm {
   /// Variable indices; an index >= num_variables is a fixed start value (index − n).
   std::array<int, kMaxTermVariables> vars{};
   std::array<double, 6> p{};
+  /// kClearanceSoftMin only: (centre x [m], centre y [m], required distance [m]) per obstacle.
+  std::vector<std::array<double, 3>> targets;
   /// Hessian slots of the free local pairs (i, j <= i), in loop order; empty for linear terms.
   std::vector<int> hessian_slots;
 };
@@ -135,6 +140,15 @@ Jet<S> Chain(const Jet<S>& a, double f0, double f1, double f2) {
 double Sin(double a) {
   return std::sin(a);
 }
+double Exp(double a) {
+  return std::exp(a);
+}
+double Log(double a) {
+  return std::log(a);
+}
+double ValueOf(double a) {
+  return a;
+}
 double Cos(double a) {
   return std::cos(a);
 }
@@ -145,6 +159,19 @@ double Sqrt(double a) {
   return std::sqrt(a);
 }
 
+template <bool S>
+Jet<S> Exp(const Jet<S>& a) {
+  const double e = std::exp(a.v);
+  return Chain(a, e, e, e);
+}
+template <bool S>
+Jet<S> Log(const Jet<S>& a) {
+  return Chain(a, std::log(a.v), 1.0 / a.v, -1.0 / (a.v * a.v));
+}
+template <bool S>
+double ValueOf(const Jet<S>& a) {
+  return a.v;
+}
 template <bool S>
 Jet<S> Sin(const Jet<S>& a) {
   return Chain(a, std::sin(a.v), std::cos(a.v), -std::sin(a.v));
@@ -228,6 +255,21 @@ T TermValue(const NlpTerm& t, const T* v, double dt, double wheelbase_m) {
       return (1.0 / wheelbase_m) * (v[0] * v[0] * Tan(v[1]));
     case TermKind::kClearance:
       return DiscDistance(v, p);
+    case TermKind::kClearanceSoftMin: {
+      // softmin_β(g_i) = m − log Σ exp(−β (g_i − m)) / β with m the least gap's value (any
+      // constant m gives the same function; this one keeps the exponentials in (0, 1]).
+      const double beta = p[1];
+      const double plain[3] = {ValueOf(v[0]), ValueOf(v[1]), ValueOf(v[2])};
+      double least = INFINITY;
+      for (const auto& target : t.targets)
+        least = std::min(least, DiscDistance(plain, {target[0], target[1], p[0]}) - target[2]);
+      T sum = 0.0 * v[0];
+      for (const auto& target : t.targets) {
+        const T gap = DiscDistance(v, {target[0], target[1], p[0]}) - target[2];
+        sum = sum + Exp((-beta) * (gap - least));
+      }
+      return least - (1.0 / beta) * Log(sum);
+    }
     case TermKind::kSpeedCost: {
       const T e = v[0] - p[1];
       return p[0] * (e * e);
@@ -376,6 +418,9 @@ RefinementNlp::RefinementNlp(const RefinementProblem& problem, const RefinementO
   double ego_radius = 0.0;
   EgoDiscCover(problem.ego_length_m, problem.ego_width_m, options.ego_discs, &disc_offsets,
                &ego_radius);
+  const bool soft_min = options.clearance_softmin_sharpness_per_m > 0.0;
+  // Hard obstacles by step, for the soft-minimum rows.
+  std::vector<std::vector<const RefinementObstacle*>> hard_by_step(num_steps_ + 1);
   for (const RefinementObstacle& obstacle : problem.obstacles) {
     if (!obstacle.hard) continue;
     const double required = ego_radius + obstacle.radius_m + options.clearance_margin_m;
@@ -394,7 +439,32 @@ RefinementNlp::RefinementNlp(const RefinementProblem& problem, const RefinementO
                                       " m");
         continue;
       }
-      add_row(std::move(term), required, kNoBound, label, "m");
+      if (!soft_min) add_row(std::move(term), required, kNoBound, label, "m");
+    }
+    if (soft_min && obstacle.step > 0) hard_by_step[obstacle.step].push_back(&obstacle);
+  }
+  for (int k = 1; k <= num_steps_ && soft_min; ++k) {
+    const std::vector<const RefinementObstacle*>& hard = hard_by_step[k];
+    if (hard.empty()) continue;
+    // The label names the obstacles the row stands for: the distinct labels, the first three.
+    std::vector<std::string> names;
+    for (const RefinementObstacle* obstacle : hard)
+      if (std::find(names.begin(), names.end(), obstacle->label) == names.end())
+        names.push_back(obstacle->label);
+    std::string joined;
+    for (std::size_t i = 0; i < names.size() && i < 3; ++i)
+      joined += (i > 0 ? "', '" : "") + names[i];
+    if (names.size() > 3) joined += "' and " + std::to_string(names.size() - 3) + " more '";
+    for (int d = 0; d < options.ego_discs; ++d) {
+      NlpTerm term = make(TermKind::kClearanceSoftMin,
+                          {state(k, kX), state(k, kY), state(k, kHeading)},
+                          {disc_offsets[d], options.clearance_softmin_sharpness_per_m});
+      for (const RefinementObstacle* obstacle : hard)
+        term.targets.push_back({obstacle->center.x, obstacle->center.y,
+                                ego_radius + obstacle->radius_m + options.clearance_margin_m});
+      add_row(std::move(term), 0.0, kNoBound,
+              "clearance '" + joined + "' step " + std::to_string(k) + " disc " + std::to_string(d),
+              "m");
     }
   }
 
@@ -812,6 +882,10 @@ void ValidateRefinement(const RefinementProblem& problem, const RefinementOption
   Require(options.softplus_sharpness_per_m > 0.0 && std::isfinite(options.softplus_sharpness_per_m),
           q + "softplus_sharpness_per_m", options.softplus_sharpness_per_m, "must be > 0");
   Require(options.ego_discs >= 1, q + "ego_discs", options.ego_discs, "must be >= 1");
+  Require(options.clearance_softmin_sharpness_per_m >= 0.0 &&
+              std::isfinite(options.clearance_softmin_sharpness_per_m),
+          q + "clearance_softmin_sharpness_per_m", options.clearance_softmin_sharpness_per_m,
+          "must be >= 0 and finite");
   Require(options.max_iterations >= 0, q + "max_iterations", options.max_iterations,
           "must be >= 0");
   Require(options.max_evaluations >= 1, q + "max_evaluations", options.max_evaluations,

@@ -30,6 +30,7 @@
 #include <ompl/base/StateValidityChecker.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
 #include <ompl/control/DirectedControlSampler.h>
+#include <ompl/control/PathControl.h>
 #include <ompl/control/SpaceInformation.h>
 #include <ompl/control/StatePropagator.h>
 #include <ompl/control/planners/rrt/RRT.h>
@@ -553,6 +554,9 @@ void ValidateSamplerOptions(const SamplerOptions& o) {
   need(o.max_iterations >= 1, "max_iterations", static_cast<double>(o.max_iterations),
        "must be >= 1");
   need(o.max_solutions >= 0, "max_solutions", o.max_solutions, "must be >= 0");
+  need(o.stall_solutions >= 0, "stall_solutions", o.stall_solutions, "must be >= 0");
+  need(o.stall_improvement_m >= 0.0 && o.stall_improvement_m <= finite_max, "stall_improvement_m",
+       o.stall_improvement_m, "must be >= 0 and finite");
   need(o.forbid_weight_threshold > 0.0, "forbid_weight_threshold", o.forbid_weight_threshold,
        "must be > 0");
   need(o.risk_weight >= 0.0 && o.risk_weight <= finite_max, "risk_weight", o.risk_weight,
@@ -743,6 +747,10 @@ SamplerResult SampleTrajectory(const EgoState& start, const std::vector<Vec2>& r
   // RRT returns at its first goal state; solving again grows the same tree further.
   ob::PlannerStatus last_status = ob::PlannerStatus::UNKNOWN;
   int solves_exact = 0;
+  // Convergence: the best solution objective so far, and solutions in a row without a gain of
+  // more than stall_improvement_m over it.
+  double best_solution_objective = -std::numeric_limits<double>::infinity();
+  int stalled = 0;
   while (Clock::now() < deadline && iterations < o.max_iterations &&
          (o.max_solutions == 0 || solves_exact < o.max_solutions)) {
     last_status = planner.solve(ptc);
@@ -750,7 +758,24 @@ SamplerResult SampleTrajectory(const EgoState& start, const std::vector<Vec2>& r
     if (solves_exact++ == 0)
       result.first_solution_ms =
           std::chrono::duration<double, std::milli>(Clock::now() - entry).count();
+    const ob::PathPtr path = pdef->getSolutionPath();
+    auto* control_path = path ? path->as<oc::PathControl>() : nullptr;
+    if (control_path == nullptr || control_path->getStateCount() == 0)
+      BrokenInvariant("an exact solve left no control path");
+    const double* end = Values(control_path->getStates().back());
+    const double objective =
+        problem.Objective(problem.Progress(end[kX], end[kY]), end[kRisk], end[kEffort]);
+    if (objective > best_solution_objective + o.stall_improvement_m) {
+      stalled = 0;
+    } else {
+      ++stalled;
+    }
+    best_solution_objective = std::max(best_solution_objective, objective);
     pdef->clearSolutionPaths();
+    if (o.stall_solutions > 0 && stalled >= o.stall_solutions) {
+      result.converged = true;
+      break;
+    }
   }
   result.iterations = static_cast<int>(iterations);
   result.ompl_status = solves_exact > 0

@@ -49,8 +49,8 @@ void RequirePositive(const std::string& source, const std::string& path, double 
 
 void RequireOption(bool ok, const char* field, double value, const char* rule) {
   if (!ok || !std::isfinite(value)) {
-    throw std::invalid_argument(std::string("hypothesis option ") + field + " = " +
-                                FormatNumber(value) + " " + rule);
+    throw std::invalid_argument(std::string("HypothesisOptions.") + field + " = " +
+                                FormatNumber(value) + ": " + rule);
   }
 }
 
@@ -119,9 +119,9 @@ int HypothesisSet::TrajectoryCount() const {
 
 void ValidateHypothesisOptions(const HypothesisOptions& o) {
   RequireOption(o.existence_threshold >= 0.0 && o.existence_threshold <= 1.0, "existence_threshold",
-                o.existence_threshold, "is outside [0, 1]");
+                o.existence_threshold, "must be in [0, 1]");
   RequireOption(o.mode_probability_floor >= 0.0 && o.mode_probability_floor < 1.0,
-                "mode_probability_floor", o.mode_probability_floor, "is outside [0, 1)");
+                "mode_probability_floor", o.mode_probability_floor, "must be in [0, 1)");
   RequireOption(o.min_heading_displacement_m >= 0.0, "min_heading_displacement_m",
                 o.min_heading_displacement_m, "must be >= 0");
   const std::pair<const char*, double> sizes[] = {
@@ -132,7 +132,7 @@ void ValidateHypothesisOptions(const HypothesisOptions& o) {
   for (const auto& [field, value] : sizes) RequireOption(value > 0.0, field, value, "must be > 0");
   const int type = static_cast<int>(o.class_without_class_head);
   if (type < 1 || type > 4) {
-    throw std::invalid_argument("hypothesis option class_without_class_head = " +
+    throw std::invalid_argument("HypothesisOptions.class_without_class_head = " +
                                 std::to_string(type) + " is not an agent type");
   }
 }

@@ -24,8 +24,8 @@ std::string FormatOption(double value) {
 
 void RequireWorstCase(bool ok, const char* field, double value, const char* rule) {
   if (!ok || !std::isfinite(value)) {
-    throw std::invalid_argument(std::string("worst-case option ") + field + " = " +
-                                FormatOption(value) + " " + rule);
+    throw std::invalid_argument(std::string("WorstCaseOptions.") + field + " = " +
+                                FormatOption(value) + ": " + rule);
   }
 }
 
@@ -320,7 +320,7 @@ void ValidateWorstCaseOptions(const WorstCaseOptions& o) {
                    o.min_phantom_separation_m, "must be >= 0");
   if (o.max_phantoms < 0) {
     throw std::invalid_argument(
-        "worst-case option max_phantoms = " + std::to_string(o.max_phantoms) + " must be >= 0");
+        "WorstCaseOptions.max_phantoms = " + std::to_string(o.max_phantoms) + ": must be >= 0");
   }
   RequireWorstCase(o.boundary_tolerance_m > 0.0, "boundary_tolerance_m", o.boundary_tolerance_m,
                    "must be > 0");

@@ -45,6 +45,15 @@ struct PlannerOptions {
   /// a warm-started exact-Hessian Ipopt solve of the 40-step problem takes 10–60 ms, and the
   /// sampler's first solution typically comes within 10 ms.
   double refinement_reserve_ms = 20.0;
+  /// Part of the deadline kept for verifying the refined trajectory [ms], >= 0 and <
+  /// deadline_ms: the refinement must end this long before the deadline. 2 ms: the
+  /// verification of a 40-step trajectory against a world of 5,000–20,000 objects takes
+  /// 0.5–1.5 ms on the reference machine (docs/planner.md).
+  double verification_reserve_ms = 2.0;
+  /// Part of the deadline kept for freeing the collision world [µs per object], >= 0: the
+  /// cycle frees its world before it returns, and that takes about 0.26 µs per object on the
+  /// reference machine (5 ms for SceneInformer's 19,090; docs/planner.md).
+  double teardown_reserve_us_per_object = 0.3;
   /// Least sampling time [ms], > 0: when less than this is left after the world build the
   /// cycle falls back to braking without sampling.
   double min_sampling_ms = 1.0;
@@ -54,8 +63,21 @@ struct PlannerOptions {
   double forbid_weight_threshold = 0.3;
   /// Discs covering each agent box (along its length) in the refinement, >= 1.
   int agent_discs = 2;
-  /// An agent time slice becomes refinement obstacles when its shape comes within this
-  /// distance [m] of the warm start's state (box centre) at the same step, >= 0. 5 m: the ego
+  /// Static obstacles whose footprint box (a polygon's bounding box) is wider than this [m] on
+  /// its short side are not refinement obstacles, >= 0: a disc cover of a building would reach
+  /// metres beyond its ends. 3 m: parked vehicles, barriers and walls are in, buildings out
+  /// (the sampler and the verification still hold the ego clear of them).
+  double max_static_obstacle_width_m = 3.0;
+  /// How far [m] a static obstacle's covering discs may reach beyond its long sides, > 0: the
+  /// box is cut along its long side into pieces of at most 2·√((w/2 + e)² − (w/2)²) (a
+  /// 4.5 × 1.9 m parked car at 0.25 m: 4 discs).
+  double static_cover_excess_m = 0.25;
+  /// Most discs covering one static obstacle, >= 1 (a long wall gets fewer, larger discs:
+  /// more room kept than needed, never less).
+  int max_static_obstacle_discs = 8;
+  /// An agent time slice or a static obstacle becomes refinement obstacles when its shape
+  /// comes within this distance [m] of the warm start's state (box centre) at the same step,
+  /// >= 0. 5 m: the ego
   /// box's half length (2.25 m) plus about 3 m of room for the refinement to move the ego;
   /// each obstacle is a constraint row or cost term, and rows cost solve time.
   double obstacle_selection_radius_m = 5.0;
@@ -79,6 +101,16 @@ void ValidatePlannerOptions(const PlannerOptions& options);
 /// std::invalid_argument for an invalid set or options.
 collision::CollisionWorld BuildCollisionWorld(const Scene& scene, const HypothesisSet& set,
                                               const collision::CollisionWorldOptions& options);
+
+/// The refinement's obstacles for a warm start: at each step k >= 1, the discs covering every
+/// agent slice of that step (options.agent_discs per box) and every static obstacle no wider
+/// than options.max_static_obstacle_width_m (see static_cover_excess_m) whose shape comes
+/// within options.obstacle_selection_radius_m of the warm start's state k. Hard when the
+/// object's weight is >= options.forbid_weight_threshold. Labels "hypothesis H mode M" and
+/// "static obstacle ID" (the map feature id). Road edges are not among them.
+std::vector<RefinementObstacle> SelectRefinementObstacles(const collision::CollisionWorld& world,
+                                                          const EgoTrajectory& warm_start,
+                                                          const PlannerOptions& options);
 
 /// A straight-ahead stop from `start`: `steps` controls of `step_s` [s], acceleration
 /// −deceleration_mps2 and a steering rate driving δ to 0, rolled out with RolloutTrajectory (so

@@ -95,6 +95,14 @@ struct RefinementOptions {
   /// Clearance margin [m] kept beyond contact from hard obstacles: each ego disc keeps
   /// ‖c_ego − c‖ >= r_ego + r + clearance_margin_m.
   double clearance_margin_m = 0.2;
+  /// How the hard clearances become rows, >= 0 [1/m]. 0: one row per hard obstacle and ego
+  /// disc, ‖c_ego − c‖ − (r_ego + r + margin) >= 0. β > 0: one row per step and ego disc, the
+  /// soft minimum −log Σ_i exp(−β g_i) / β >= 0 of that disc's gaps g_i to every hard obstacle
+  /// of the step. The soft minimum is never above the least gap, so meeting the row meets every
+  /// clearance; it is stricter by at most ln(n) / β where n gaps tie (0.07 m for two at β = 10),
+  /// and exact for a single obstacle. It caps the rows at steps × ego discs: each row is a row
+  /// of Ipopt's KKT system, and with MUMPS the solve time grows with them (docs/refinement.md).
+  double clearance_softmin_sharpness_per_m = 10.0;
   /// Number of discs covering the ego box along its heading, >= 1 (docs/refinement.md).
   int ego_discs = 3;
   /// How far [m] the rolled-out trajectory may come inside a hard clearance (r_ego + r +

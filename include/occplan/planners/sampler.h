@@ -34,6 +34,14 @@ struct SamplerOptions {
   /// Stop early once the tree holds this many solution branches, >= 0 (0: sample until the
   /// deadline or the iteration budget ends, keeping the best branch).
   int max_solutions = 0;
+  /// Stop once this many solution branches in a row have not raised the best objective by more
+  /// than `stall_improvement_m`, >= 0 (0: never; sample until the deadline, the iteration
+  /// budget or max_solutions). The tree keeps growing from the same root, so later solutions
+  /// are refinements of the search rather than fresh draws; when 8 in a row add nothing the
+  /// remaining budget is better spent on the refinement, or handed back to the caller.
+  int stall_solutions = 8;
+  /// Least gain of the best objective [m] that resets the stall count, >= 0.
+  double stall_improvement_m = 0.5;
   /// Seed of every random generator the sampler creates (tree, state and control sampling).
   std::uint32_t seed = 1;
   /// Objects of weight >= this are forbidden (a state overlapping one is invalid); lighter ones
@@ -139,6 +147,8 @@ struct SamplerResult {
   double sampling_ms = 0.0;
   /// Wall-clock time from entry to the first solution branch [ms]; −1 when none.
   double first_solution_ms = -1.0;
+  /// True when sampling stopped because the best objective stalled (stall_solutions).
+  bool converged = false;
 };
 
 /// Plans the ego's motion from `start` for options.horizon_s along `reference_path` (the
