@@ -97,6 +97,8 @@ occplan_add_module(predict DEPENDS occplan_model occplan_train
 occplan_add_module(planners DEPENDS occplan_scene occplan_perception occplan_collision
                    occplan_predict PRIVATE_DEPENDS occplan_ompl PkgConfig::IPOPT NLopt::nlopt
                    nlohmann_json::nlohmann_json yaml-cpp)
+# The closed loop: execute, re-observe, re-plan against replaying true agents.
+occplan_add_module(sim DEPENDS occplan_planners PRIVATE_DEPENDS nlohmann_json::nlohmann_json)
 
 # The umbrella target users link: occplan::occplan.
 add_library(occplan INTERFACE)

@@ -21,6 +21,7 @@
 #include "cli_common.h"
 #include "evaluate_command.h"
 #include "plan_command.h"
+#include "simulate_command.h"
 #include "predict_command.h"
 #include "scene_input.h"
 #include "train_command.h"
@@ -159,12 +160,13 @@ int Main(int argc, char** argv) {
   convert->add_flag("--all-records", convert_all,
                     "WOMD input to .tfrecord output: convert every record (streamed), not one");
 
-  std::function<int()> train_handler, predict_handler, plan_handler;
+  std::function<int()> train_handler, predict_handler, plan_handler, simulate_handler;
   AddTrainCommand(app, &train_handler);
   AddPredictCommand(app, &predict_handler);
   AddModelCommand(app, &predict_handler);
   AddEvaluateCommand(app, &predict_handler);
   AddPlanCommand(app, &plan_handler);
+  AddSimulateCommand(app, &simulate_handler);
 
   try {
     app.parse(argc, argv);
@@ -175,6 +177,7 @@ int Main(int argc, char** argv) {
   if (train_handler) return train_handler();
   if (predict_handler) return predict_handler();
   if (plan_handler) return plan_handler();
+  if (simulate_handler) return simulate_handler();
   if (*run) {
     const ObservationOptions options = run_flags.ToOptions();
     GeneratorOptions gen;

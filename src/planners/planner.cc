@@ -51,14 +51,14 @@ double ReferenceSpeed(const Scene& scene, const VehicleLimits& limits) {
 }
 
 /// The braking answer of a cycle that found nothing usable: status fallback with the reason.
-PlanResult FallbackPlan(const Scene& scene, const PlannerOptions& options,
+PlanResult FallbackPlan(const EgoState& start, const PlannerOptions& options,
                         const std::string& reason) {
   const SamplerOptions& sampler = options.sampler;
   PlanResult plan;
   plan.status = PlanStatus::kFallback;
   plan.reason = reason;
   plan.trajectory = BrakingTrajectory(
-      StartState(scene, sampler.limits), sampler.limits, options.fallback_deceleration_mps2,
+      start, sampler.limits, options.fallback_deceleration_mps2,
       static_cast<int>(std::lround(sampler.horizon_s / sampler.step_s)), sampler.step_s);
   plan.cost = 0.0;
   plan.cost_source = "fallback";
@@ -322,10 +322,24 @@ std::vector<Vec2> PlanningReferencePath(const Scene& scene) {
 
 PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
                           const PlannerOptions& options) {
+  ValidatePlannerOptions(options);  // Before the limits clamp the start.
+  return PlanTrajectory(scene, set, options, StartState(scene, options.sampler.limits));
+}
+
+PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
+                          const PlannerOptions& options, const EgoState& given_start) {
   ValidatePlannerOptions(options);
   const Clock::time_point cycle_start = Clock::now();
   const VehicleLimits& limits = options.sampler.limits;
-  const EgoState start = StartState(scene, limits);
+  for (double v : {given_start.x_m, given_start.y_m, given_start.heading_rad,
+                   given_start.speed_mps, given_start.steering_rad})
+    if (!std::isfinite(v))
+      throw std::invalid_argument("PlanTrajectory: the start state is not finite");
+  EgoState start = given_start;
+  start.t_s = 0.0;
+  start.speed_mps = std::clamp(start.speed_mps, limits.min_speed_mps, limits.max_speed_mps);
+  start.steering_rad =
+      std::clamp(start.steering_rad, -limits.max_steering_rad, limits.max_steering_rad);
   const AgentState& ego_now = scene.ego().states[scene.current_index()];
 
   PlanResult result;
@@ -340,7 +354,7 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
     r->load.total_ms = MillisecondsSince(cycle_start);
   };
   auto fall_back = [&](const std::string& reason) {
-    PlanResult fallback = FallbackPlan(scene, options, reason);
+    PlanResult fallback = FallbackPlan(start, options, reason);
     fallback.load = result.load;
     fallback.sampler_status = result.sampler_status;
     fallback.ompl_status = result.ompl_status;
@@ -451,6 +465,15 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
 }
 
 PlanningCycleResult RunPlanningCycle(const Scene& scene, const PlanningCycleOptions& options) {
+  ValidatePlannerOptions(options.planner);
+  const std::unique_ptr<HypothesisPredictor> predictor =
+      MakeHypothesisPredictor(options.predictor, options.predictor_options);
+  return RunPlanningCycle(scene, options, *predictor, nullptr);
+}
+
+PlanningCycleResult RunPlanningCycle(const Scene& scene, const PlanningCycleOptions& options,
+                                     const HypothesisPredictor& predictor,
+                                     const EgoState* start) {
   ObservationOptions observation = options.observation;
   if (!(options.occlusion_level >= 0.0 && options.occlusion_level <= 1.0))
     throw std::invalid_argument("PlanningCycleOptions.occlusion_level = " +
@@ -458,15 +481,14 @@ PlanningCycleResult RunPlanningCycle(const Scene& scene, const PlanningCycleOpti
   observation.occlusion_level = options.occlusion_level;
   ValidateObservationOptions(observation);
   ValidatePlannerOptions(options.planner);
-  const std::unique_ptr<HypothesisPredictor> predictor =
-      MakeHypothesisPredictor(options.predictor, options.predictor_options);
+  const EgoState start_state = start ? *start : StartState(scene, options.planner.sampler.limits);
 
   PlanningCycleResult cycle;
   const Clock::time_point prediction_start = Clock::now();
   std::string failure;
   try {
     cycle.observation = Observe(scene, observation, options.seed);
-    cycle.hypotheses = predictor->Predict(scene, cycle.observation);
+    cycle.hypotheses = predictor.Predict(scene, cycle.observation);
   } catch (const std::exception& e) {
     failure = std::string("prediction failed: ") + e.what();
   } catch (...) {
@@ -474,14 +496,14 @@ PlanningCycleResult RunPlanningCycle(const Scene& scene, const PlanningCycleOpti
   }
   const double prediction_ms = MillisecondsSince(prediction_start);
   if (failure.empty()) {
-    cycle.plan = PlanTrajectory(scene, cycle.hypotheses, options.planner);
+    cycle.plan = PlanTrajectory(scene, cycle.hypotheses, options.planner, start_state);
   } else {
     // Nothing is known about the other agents: plan against an empty set and stop regardless.
     cycle.hypotheses = HypothesisSet{};
     cycle.hypotheses.predictor = options.predictor;
     cycle.hypotheses.scenario_id = scene.scenario_id();
     cycle.hypotheses.current_step = scene.current_index();
-    cycle.plan = FallbackPlan(scene, options.planner, failure);
+    cycle.plan = FallbackPlan(start_state, options.planner, failure);
   }
   cycle.plan.load.prediction_ms = prediction_ms;
   cycle.plan.load.total_ms += prediction_ms;

@@ -184,6 +184,15 @@ struct PlanResult {
 PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
                           const PlannerOptions& options = {});
 
+/// PlanTrajectory from a given start state instead of the scene's (its position, heading,
+/// speed and steering; t is taken as 0; speed and steering clamped to the limits): for a
+/// closed loop, where the ego's steering and exact state are known beyond what the scene holds.
+/// The start should be where the scene's ego stands now (the map and hypotheses are read in
+/// the scene's frame around it). Throws std::invalid_argument for invalid options or a
+/// non-finite start.
+PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
+                          const PlannerOptions& options, const EgoState& start);
+
 /// The reference path PlanTrajectory follows [m], scene frame (see PlanTrajectory).
 std::vector<Vec2> PlanningReferencePath(const Scene& scene);
 
@@ -214,6 +223,13 @@ struct PlanningCycleResult {
 /// for a checkpoint that cannot be loaded) only for bad options; a prediction that fails is a
 /// kFallback plan with the reason.
 PlanningCycleResult RunPlanningCycle(const Scene& scene, const PlanningCycleOptions& options);
+
+/// RunPlanningCycle with a predictor the caller made once (options.predictor and
+/// options.predictor_options are not used; a closed loop does not reload a checkpoint every
+/// cycle), from `start` when given (see the PlanTrajectory overload), else the scene's state.
+PlanningCycleResult RunPlanningCycle(const Scene& scene, const PlanningCycleOptions& options,
+                                     const HypothesisPredictor& predictor,
+                                     const EgoState* start = nullptr);
 
 /// Context written beside the plan in its JSON.
 struct PlanJsonInfo {

@@ -1,0 +1,129 @@
+// The closed loop (docs/simulation.md): the ego executes its plan, re-observes from where it
+// actually is and re-plans, while the true agents — hidden ones included — replay their logged
+// tracks. An episode records collisions, clearance, progress, comfort and the planner's load.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "occplan/planners/planner.h"
+#include "occplan/predict/hypothesis_predictor.h"
+#include "occplan/scene/scene.h"
+
+namespace occplan::sim {
+
+/// Settings of one closed-loop episode.
+struct SimulationOptions {
+  /// Observation, occlusion level, seed, predictor, its options and the planner (the cycle's
+  /// options; the occluder draw is re-seeded every re-plan from `cycle.seed` and the cycle).
+  planners::PlanningCycleOptions cycle;
+  /// Time between re-plans [s], a positive whole number of the scene's steps (0.1 s): the ego
+  /// drives the plan's first controls for this long, then plans again.
+  double replan_every_s = 0.2;
+  /// Episode length [s] from the scene's current step, > 0; capped by the logged future (the
+  /// true agents have no states beyond it). <= 0: the whole logged future.
+  double duration_s = 0.0;
+  /// End the episode at the first collision (its figures are then final).
+  bool stop_at_collision = true;
+  /// End the episode when the ego reaches the goal (inside its region or its tolerance radius).
+  bool stop_at_goal = true;
+  /// Make every cycle's work independent of the clock, so that an episode is reproducible
+  /// bit for bit on any machine and under any load: the cycle's deadline is lifted (to
+  /// `deterministic_deadline_ms`) and the sampler's iteration budget, its stall rule and the
+  /// refiner's iteration limits end the stages instead. The planning times are still measured
+  /// (the time the fixed work took). False: the planner runs against its deadline, as on a
+  /// vehicle, and episodes depend on the machine's speed.
+  bool deterministic = true;
+  /// The deadline [ms] of a deterministic cycle: far above any cycle's work.
+  double deterministic_deadline_ms = 1e6;
+  /// Keep every cycle's observation, hypotheses and plan in the result (for pictures; memory
+  /// grows with the episode).
+  bool keep_cycles = false;
+  /// Called after each re-plan with the cycles done and the most the episode can have.
+  std::function<void(int done, int total)> progress;
+};
+
+/// Throws std::invalid_argument naming the field for out-of-range options.
+void ValidateSimulationOptions(const SimulationOptions& options, const Scene& scene);
+
+/// One re-plan of an episode.
+struct EpisodeCycle {
+  double t_s = 0.0;  ///< Time of the re-plan [s after the episode's start].
+  int step = 0;      ///< Scene step of the re-plan.
+  planners::PlanStatus status = planners::PlanStatus::kFallback;
+  std::string reason;  ///< PlanResult::reason.
+  planners::PlanLoad load;  ///< The cycle's planner load (prediction included).
+  /// World build + sampling + refinement + verification [ms]: load.total_ms − prediction_ms.
+  double planning_ms = 0.0;
+  double progress_m = 0.0;  ///< The plan's own progress over its horizon [m].
+  /// With keep_cycles: what the ego saw, what was predicted and the plan.
+  std::optional<planners::PlanningCycleResult> detail;
+};
+
+/// The ego's driven trajectory and everything measured on it (metrics.md, "Closed loop").
+struct EpisodeResult {
+  std::string scenario_id;
+  std::string predictor;
+  /// The driven trajectory: 0.1 s steps from the episode's start, t = 0 at the scene's
+  /// current step; controls[k] is what the ego applied from states[k] to states[k + 1].
+  planners::EgoTrajectory trajectory;
+  /// True when the ego's box overlapped a true agent's box (hidden agents included).
+  bool collision = false;
+  double collision_time_s = -1.0;     ///< First overlap [s after the start]; −1 without one.
+  std::int64_t collision_agent_id = -1;  ///< Track id of the agent hit; −1 without one.
+  std::string collision_agent_type;   ///< AgentTypeName of the agent hit; "" without one.
+  bool collision_agent_hidden = false;  ///< The agent hit was occluded at the last re-plan.
+  /// Least distance between the ego's box and any true agent's box over the episode [m]
+  /// (0 at a collision; +inf when no agent was ever valid).
+  double min_distance_m = 0.0;
+  std::int64_t min_distance_agent_id = -1;  ///< The agent of that distance.
+  /// Arc-length progress along the reference path from the start to the last state [m].
+  double progress_m = 0.0;
+  /// First time the ego reached the goal [s]; −1 when it did not (or the scene has none).
+  double time_to_goal_s = -1.0;
+  double duration_s = 0.0;         ///< Simulated time [s].
+  double mean_speed_mps = 0.0;     ///< Path length / duration.
+  double max_deceleration_mps2 = 0.0;  ///< Largest −acceleration applied (>= 0).
+  double max_jerk_mps3 = 0.0;      ///< Largest |Δacceleration| / step between applied controls.
+  /// Planning time per cycle [ms] (EpisodeCycle::planning_ms): median, 95th percentile, max.
+  double planning_ms_median = 0.0;
+  double planning_ms_p95 = 0.0;
+  double planning_ms_max = 0.0;
+  double prediction_ms_median = 0.0;  ///< Prediction time per cycle [ms], median.
+  double fallback_rate = 0.0;         ///< Share of cycles that fell back.
+  /// Why the episode ended: "duration", "end of log", "collision" or "goal".
+  std::string end_reason;
+  std::vector<EpisodeCycle> cycles;  ///< Every re-plan, in order.
+};
+
+/// Runs one episode from the scene's current step. The ego starts at its logged state (speed
+/// |(vx, vy)|, steering 0) and then exists only as simulated: at each re-plan the scene seen by
+/// the cycle has the ego's logged states up to the start, the driven states since, and nothing
+/// after now; the other agents keep their logged tracks. Collisions and distances are checked
+/// at every 0.1 s step against every valid true agent. Throws std::invalid_argument for bad
+/// options (and std::runtime_error for a checkpoint that cannot be loaded); never for what
+/// happens in the episode.
+EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& options);
+
+/// The scene as the cycle at `step` sees it: the ego's track replaced by `ego_states` (the
+/// states from step 0 to `step`, each valid, with the ego's box size), invalid afterwards, and
+/// the current index set to `step`. Throws std::invalid_argument for a step outside the scene
+/// or a wrong number of states.
+Scene SceneAtStep(const Scene& scene, int step, const std::vector<AgentState>& ego_states);
+
+/// The ego's states from step 0 to the episode's last step: the logged ones up to the scene's
+/// current step, then the driven ones (for SceneAtStep and pictures).
+std::vector<AgentState> DrivenEgoStates(const Scene& scene, const EpisodeResult& episode);
+
+/// Least distance between two boxes [m]: 0 when they overlap.
+double BoxDistance(const OrientedBox& a, const OrientedBox& b);
+
+/// The episode as one JSON object (docs/simulation.md): every figure of EpisodeResult, the
+/// driven trajectory rows {t, x, y, heading, speed, acceleration, steering}, and `cycles`, one
+/// row per re-plan {t, step, status, reason, planning_ms, progress_m, load{...}}.
+std::string EpisodeToJson(const EpisodeResult& result);
+
+}  // namespace occplan::sim
