@@ -9,12 +9,15 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "cli_common.h"
 #include "occplan/planners/planner_config.h"
+#include "occplan/scenario/io.h"
 #include "occplan/scene/atomic_file.h"
 #include "occplan/sim/closed_loop.h"
 #include "plan_picture.h"
@@ -122,7 +125,22 @@ int RunSimulate(const SimulateFlags& flags) {
   const sim::EpisodeResult episode = sim::SimulateEpisode(scene, options);
   if (tty) std::fprintf(stderr, "\n");
 
-  WriteFileAtomically(flags.out_path, sim::EpisodeToJson(episode));
+  // A scenario file's own expectations, when it declares them.
+  std::optional<std::vector<std::string>> broken;
+  const std::string ext = LowerExtension(flags.input);
+  if (ext == ".yaml" || ext == ".yml") {
+    std::optional<ScenarioSpec> spec;
+    try {
+      spec = LoadScenarioSpecYaml(flags.input);
+    } catch (const std::exception&) {
+      // An explicit scene file: no behaviours, no expectations.
+    }
+    if (spec && spec->expectations) broken = sim::CheckExpectations(*spec->expectations, episode);
+  }
+  nlohmann::ordered_json json = nlohmann::ordered_json::parse(sim::EpisodeToJson(episode));
+  if (broken) json["expectations"] = {{"met", broken->empty()}, {"broken", *broken}};
+  else json["expectations"] = nullptr;
+  WriteFileAtomically(flags.out_path, json.dump(2) + "\n");
   std::vector<std::string> written = {flags.out_path};
   if (!flags.picture_path.empty()) {
     SaveEpisodePicture(scene, episode, options.cycle.planner.sampler.limits, flags.picture_path);
@@ -179,6 +197,11 @@ int RunSimulate(const SimulateFlags& flags) {
               episode.cycles.size(), hypotheses / cycles, objects / cycles,
               episode.planning_ms_median, episode.planning_ms_p95, episode.planning_ms_max,
               episode.prediction_ms_median, episode.fallback_rate);
+  if (broken) {
+    std::string lines;
+    for (const std::string& b : *broken) lines += (lines.empty() ? "" : "; ") + b;
+    std::printf("scenario expectations: %s\n", broken->empty() ? "met" : ("broken: " + lines).c_str());
+  }
   std::string list;
   for (const std::string& w : written) list += (list.empty() ? "" : ", ") + w;
   std::printf("wrote %s\n", list.c_str());

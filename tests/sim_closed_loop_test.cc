@@ -155,6 +155,35 @@ TEST(SimulationTest, WithoutPredictionTheEgoHitsTheHiddenPedestrian) {
   EXPECT_GT(knowing.min_distance_m, 0.0);
 }
 
+TEST(ExpectationsTest, BrokenOnesAreNamedAndOthersPass) {
+  EpisodeResult r;
+  r.predictor = "matchinformer";
+  r.progress_m = 18.7;
+  r.min_distance_m = 0.2;
+  ExpectationsSpec e;
+  e.min_progress_m = 20.0;
+  EXPECT_EQ(CheckExpectations(e, r), std::vector<std::string>{"progress 18.7 m < 20 m"});
+  e.min_progress_m = 10.0;
+  EXPECT_TRUE(CheckExpectations(e, r).empty());
+  r.collision = true;
+  r.collision_agent_type = "pedestrian";
+  r.collision_agent_id = 10;
+  r.collision_time_s = 3.5;
+  e.min_clearance_m = 0.5;
+  e.max_time_to_goal_s = 9.0;
+  EXPECT_EQ(CheckExpectations(e, r),
+            (std::vector<std::string>{"collision with pedestrian 10 at 3.5 s",
+                                      "goal not reached within 9 s", "min distance 0.2 m < 0.5 m"}));
+  e.no_collision = false;
+  r.time_to_goal_s = 8.0;
+  r.min_distance_m = 0.6;
+  EXPECT_TRUE(CheckExpectations(e, r).empty());
+  // Expectations for other predictors do not apply.
+  e.no_collision = true;
+  e.predictors = {"oracle"};
+  EXPECT_TRUE(CheckExpectations(e, r).empty());
+}
+
 TEST(SimulateCommandTest, WritesTheEpisodePictureAndFrames) {
   const std::string dir = ::testing::TempDir() + "/simulate";
   std::filesystem::remove_all(dir);

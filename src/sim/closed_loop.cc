@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -287,6 +288,33 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
   result.fallback_rate =
       result.cycles.empty() ? 0.0 : static_cast<double>(fallbacks) / result.cycles.size();
   return result;
+}
+
+std::vector<std::string> CheckExpectations(const ExpectationsSpec& e, const EpisodeResult& r) {
+  if (!e.predictors.empty() &&
+      std::find(e.predictors.begin(), e.predictors.end(), r.predictor) == e.predictors.end())
+    return {};
+  auto number = [](double v) {
+    char buffer[32];
+    std::snprintf(buffer, sizeof(buffer), "%.3g", v);
+    return std::string(buffer);
+  };
+  std::vector<std::string> broken;
+  if (e.no_collision && r.collision)
+    broken.push_back("collision with " + r.collision_agent_type + " " +
+                     std::to_string(r.collision_agent_id) + " at " + number(r.collision_time_s) +
+                     " s");
+  if (r.progress_m < e.min_progress_m)
+    broken.push_back("progress " + number(r.progress_m) + " m < " + number(e.min_progress_m) +
+                     " m");
+  if (e.max_time_to_goal_s &&
+      (r.time_to_goal_s < 0.0 || r.time_to_goal_s > *e.max_time_to_goal_s))
+    broken.push_back("goal not reached within " + number(*e.max_time_to_goal_s) + " s" +
+                     (r.time_to_goal_s >= 0.0 ? " (at " + number(r.time_to_goal_s) + " s)" : ""));
+  if (e.min_clearance_m && r.min_distance_m < *e.min_clearance_m)
+    broken.push_back("min distance " + number(r.min_distance_m) + " m < " +
+                     number(*e.min_clearance_m) + " m");
+  return broken;
 }
 
 std::string EpisodeToJson(const EpisodeResult& r) {

@@ -11,6 +11,7 @@
 
 #include "occplan/planners/planner.h"
 #include "occplan/predict/hypothesis_predictor.h"
+#include "occplan/scenario/spec.h"
 #include "occplan/scene/scene.h"
 
 namespace occplan::sim {
@@ -117,6 +118,13 @@ Scene SceneAtStep(const Scene& scene, int step, const std::vector<AgentState>& e
 /// The ego's states from step 0 to the episode's last step: the logged ones up to the scene's
 /// current step, then the driven ones (for SceneAtStep and pictures).
 std::vector<AgentState> DrivenEgoStates(const Scene& scene, const EpisodeResult& episode);
+
+/// The expectations a scenario file declares (ExpectationsSpec), checked on an episode: one
+/// line per broken one ("collision with pedestrian 10 at 3.5 s", "progress 18.7 m < 20 m",
+/// "goal not reached within 9 s", "min distance 0.21 m < 0.5 m"). Empty when all are met or
+/// when they do not apply to the episode's predictor (ExpectationsSpec::predictors).
+std::vector<std::string> CheckExpectations(const ExpectationsSpec& expectations,
+                                           const EpisodeResult& episode);
 
 /// Least distance between two boxes [m]: 0 when they overlap.
 double BoxDistance(const OrientedBox& a, const OrientedBox& b);
