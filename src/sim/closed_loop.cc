@@ -143,6 +143,11 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
   if (options.duration_s > 0.0)
     end_step = std::min(last_logged, start_step + StepsOf(options.duration_s, dt));
   const int replan_steps = StepsOf(options.replan_every_s, dt);
+  // Time of `steps` steps [s]: k / 10 rather than k · 0.1, so that 6 steps read 0.6 s exactly.
+  const double per_second = std::round(1.0 / dt);
+  const auto time_of = [dt, per_second](int steps) {
+    return std::fabs(per_second * dt - 1.0) < 1e-9 ? steps / per_second : steps * dt;
+  };
   const planners::VehicleLimits& limits = options.cycle.planner.sampler.limits;
   planners::PlanningCycleOptions cycle_options = options.cycle;
   if (options.deterministic) {
@@ -193,7 +198,7 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
       }
       if (!result.collision && BoxesOverlap(ego_box, a.box())) {
         result.collision = true;
-        result.collision_time_s = (step - start_step) * dt;
+        result.collision_time_s = time_of(step - start_step);
         result.collision_agent_id = scene.track(i).id;
         result.collision_agent_type = AgentTypeName(scene.track(i).type);
         result.collision_agent_hidden = hidden[i] != 0;
@@ -216,10 +221,11 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
     for (int observed : cycle.observation.observed_agents) hidden[observed] = 0;
 
     EpisodeCycle record;
-    record.t_s = (step - start_step) * dt;
+    record.t_s = time_of(step - start_step);
     record.step = step;
     record.status = cycle.plan.status;
     record.reason = cycle.plan.reason;
+    record.refinement_status = cycle.plan.refinement_status;
     record.load = cycle.plan.load;
     record.planning_ms = cycle.plan.load.total_ms - cycle.plan.load.prediction_ms;
     record.progress_m = cycle.plan.progress_m;
@@ -236,7 +242,7 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
     const EgoTrajectory driven = planners::RolloutTrajectory(state, controls, dt, limits);
     for (int k = 1; k <= drive; ++k) {
       state = driven.states[k];
-      state.t_s = (step + k - start_step) * dt;
+      state.t_s = time_of(step + k - start_step);
       result.trajectory.controls.push_back(driven.controls[k - 1]);
       result.trajectory.states.push_back(state);
       ego_states.push_back(ToAgentState(state, ego_length, ego_width));
@@ -368,6 +374,7 @@ std::string EpisodeToJson(const EpisodeResult& r) {
          {"step", c.step},
          {"status", planners::PlanStatusName(c.status)},
          {"reason", c.reason},
+         {"refinement_status", c.refinement_status},
          {"planning_ms", c.planning_ms},
          {"progress_m", c.progress_m},
          {"load",

@@ -56,6 +56,8 @@ struct EpisodeCycle {
   int step = 0;      ///< Scene step of the re-plan.
   planners::PlanStatus status = planners::PlanStatus::kFallback;
   std::string reason;  ///< PlanResult::reason.
+  /// PlanResult::refinement_status ("solved", "time_limit; rejected: step 12 ... overlaps ...").
+  std::string refinement_status;
   planners::PlanLoad load;  ///< The cycle's planner load (prediction included).
   /// World build + sampling + refinement + verification [ms]: load.total_ms − prediction_ms.
   double planning_ms = 0.0;
