@@ -40,6 +40,7 @@ planner:
   static_cover_excess_m: 0.25
   max_static_obstacle_discs: 8
   obstacle_selection_radius_m: 5
+  refinement_passes: 2
   fallback_deceleration_mps2: 4
   sampler:
     horizon_s: 4

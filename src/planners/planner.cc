@@ -208,6 +208,9 @@ void ValidatePlannerOptions(const PlannerOptions& options) {
   if (!(options.static_cover_excess_m > 0.0) || !std::isfinite(options.static_cover_excess_m))
     throw std::invalid_argument(FieldError("static_cover_excess_m", options.static_cover_excess_m,
                                            "must be > 0 and finite"));
+  if (options.refinement_passes < 1)
+    throw std::invalid_argument(
+        FieldError("refinement_passes", options.refinement_passes, "must be >= 1"));
   if (options.max_static_obstacle_discs < 1)
     throw std::invalid_argument(FieldError("max_static_obstacle_discs",
                                            options.max_static_obstacle_discs, "must be >= 1"));
@@ -425,18 +428,28 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
       problem.reference_path = reference_path;
       problem.reference_speed_mps = sampler.reference_speed_mps;
       problem.obstacles = SelectRefinementObstacles(world, sampled.trajectory, options);
-      RefinementOptions refinement = options.refinement;
-      refinement.max_wall_time_s =
-          std::min(refinement.max_wall_time_s, std::max(0.0, refinement_budget_ms()) / 1000.0);
       const std::unique_ptr<Refiner> refiner = MakeRefiner(options.refiner);
-      const RefinementResult refined = refiner->Refine(problem, refinement);
-      result.load.refinement_iterations = refined.iterations;
-      result.refinement_status = RefinementStatusName(refined.status);
-      const bool converged = refined.status == RefinementStatus::kSolved ||
-                             refined.status == RefinementStatus::kAcceptable ||
-                             refined.status == RefinementStatus::kMaxIterations ||
-                             refined.status == RefinementStatus::kTimeLimit;
-      if (converged) {
+      // Pass 1 uses the obstacles near the warm start. When its trajectory is rejected because
+      // it moved into an object the selection did not hold, the next pass adds the obstacles
+      // near that trajectory and solves again from the same warm start.
+      std::vector<std::string> rejections;
+      for (int pass = 1; pass <= options.refinement_passes; ++pass) {
+        if (pass > 1 && refinement_budget_ms() <= 0.0) break;
+        RefinementOptions refinement = options.refinement;
+        refinement.max_wall_time_s = std::min(
+            refinement.max_wall_time_s, std::max(0.0, refinement_budget_ms()) / 1000.0);
+        const RefinementResult refined = refiner->Refine(problem, refinement);
+        result.load.refinement_iterations += refined.iterations;
+        result.refinement_status = RefinementStatusName(refined.status);
+        const bool converged = refined.status == RefinementStatus::kSolved ||
+                               refined.status == RefinementStatus::kAcceptable ||
+                               refined.status == RefinementStatus::kMaxIterations ||
+                               refined.status == RefinementStatus::kTimeLimit;
+        if (!converged) {
+          result.reason = "refinement " + result.refinement_status + " (" + refined.message +
+                          "); returned the sampler's trajectory";
+          break;
+        }
         const std::string issue =
             VerifyTrajectory(refined.trajectory, world, limits, ego_now.length, ego_now.width,
                              options.forbid_weight_threshold);
@@ -444,14 +457,29 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
           result.trajectory = refined.trajectory;
           result.cost = refined.cost;
           result.cost_source = "refinement";
-        } else {
-          result.refinement_status += "; rejected: " + issue;
-          result.reason = "refined trajectory failed verification; returned the sampler's";
+          result.reason.clear();
+          break;
         }
-      } else {
-        result.reason = "refinement " + result.refinement_status + " (" + refined.message +
-                        "); returned the sampler's trajectory";
+        rejections.push_back(issue);
+        result.reason = "refined trajectory failed verification; returned the sampler's";
+        // The obstacles near the rejected trajectory that pass 1 did not hold.
+        const std::size_t before = problem.obstacles.size();
+        for (RefinementObstacle& o : SelectRefinementObstacles(world, refined.trajectory, options)) {
+          const bool known = std::any_of(
+              problem.obstacles.begin(), problem.obstacles.begin() + before,
+              [&o](const RefinementObstacle& p) {
+                return p.step == o.step && p.center == o.center && p.label == o.label;
+              });
+          if (!known) problem.obstacles.push_back(std::move(o));
+        }
+        if (problem.obstacles.size() == before) break;  // Nothing new to hold: a road edge.
       }
+      for (std::size_t i = 0; i < rejections.size(); ++i)
+        result.refinement_status += (i == 0 ? "; rejected: " : "; pass " + std::to_string(i + 1) +
+                                                                   " rejected: ") +
+                                    rejections[i];
+      if (result.cost_source == "refinement" && !rejections.empty())
+        result.refinement_status += "; pass " + std::to_string(rejections.size() + 1) + " verified";
     }
     result.load.refinement_ms = MillisecondsSince(refinement_start);
     result.progress_m = ProgressAlong(reference_path, result.trajectory);

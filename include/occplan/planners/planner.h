@@ -81,6 +81,11 @@ struct PlannerOptions {
   /// box's half length (2.25 m) plus about 3 m of room for the refinement to move the ego;
   /// each obstacle is a constraint row or cost term, and rows cost solve time.
   double obstacle_selection_radius_m = 5.0;
+  /// Refinement solves per cycle, >= 1. When a refined trajectory fails verification because it
+  /// moved into an object its obstacle selection (made around the warm start) did not hold,
+  /// the next pass adds the obstacles near the rejected trajectory and solves again from the
+  /// same warm start, while the deadline allows. 2: one repair.
+  int refinement_passes = 2;
   /// Deceleration of the braking fallback [m/s²], > 0: a firm comfortable stop (applied as
   /// −fallback_deceleration_mps2, clipped to the limits).
   double fallback_deceleration_mps2 = 4.0;
