@@ -120,8 +120,9 @@ struct ModelConfig {
   /// Weight of the cross-entropy term of anchors matched to no-class, relative to matched ones,
   /// in (0, 1]. DETR's 0.1 is the default. The paper's loss weights both alike (1.0), but at
   /// the small presets' budget a 1.0 run predicted almost nothing (validation sensitivity 0.05,
-  /// MCC@2m 0.07 against 0.26; docs/results.md). A weight w multiplies the odds the trained model
-  /// gives "an agent is here" by about 1/w, so a smaller w means more positives.
+  /// MCC@2m 0.07 against 0.26; docs/results.md), and 0.2 and 0.3 cut the positives but fell
+  /// below SceneInformer's MCC. A weight w multiplies the odds the trained model gives "an
+  /// agent is here" by about 1/w, so a smaller w means more positives.
   double no_class_weight = 0.1;
   /// SceneInformer only: cross-entropy class weights {free, occupied} (both > 0); the
   /// baseline's {1, 50}.
