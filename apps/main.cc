@@ -22,6 +22,7 @@
 #include "evaluate_command.h"
 #include "plan_command.h"
 #include "simulate_command.h"
+#include "compare_command.h"
 #include "predict_command.h"
 #include "scene_input.h"
 #include "train_command.h"
@@ -160,13 +161,15 @@ int Main(int argc, char** argv) {
   convert->add_flag("--all-records", convert_all,
                     "WOMD input to .tfrecord output: convert every record (streamed), not one");
 
-  std::function<int()> train_handler, predict_handler, plan_handler, simulate_handler;
+  std::function<int()> train_handler, predict_handler, plan_handler, simulate_handler,
+      compare_handler;
   AddTrainCommand(app, &train_handler);
   AddPredictCommand(app, &predict_handler);
   AddModelCommand(app, &predict_handler);
   AddEvaluateCommand(app, &predict_handler);
   AddPlanCommand(app, &plan_handler);
   AddSimulateCommand(app, &simulate_handler);
+  AddCompareCommand(app, &compare_handler);
 
   try {
     app.parse(argc, argv);
@@ -178,6 +181,7 @@ int Main(int argc, char** argv) {
   if (predict_handler) return predict_handler();
   if (plan_handler) return plan_handler();
   if (simulate_handler) return simulate_handler();
+  if (compare_handler) return compare_handler();
   if (*run) {
     const ObservationOptions options = run_flags.ToOptions();
     GeneratorOptions gen;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -297,7 +298,12 @@ class IpoptRefiner : public Refiner {
     Ipopt::SmartPtr<RefinementTnlp> tnlp = new RefinementTnlp(nlp);
     tnlp->set_time_limit(started + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                        std::chrono::duration<double>(options.max_wall_time_s)));
+    // MUMPS (sequential, through Ipopt) keeps global state and is not thread-safe: solves from
+    // several threads (a parallel comparison) take turns.
+    static std::mutex mumps_mutex;
+    std::unique_lock<std::mutex> lock(mumps_mutex);
     const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(tnlp);
+    lock.unlock();
     const RefinementStatus refinement_status =
         status == Ipopt::User_Requested_Stop && tnlp->stopped_for_time()
             ? RefinementStatus::kTimeLimit
