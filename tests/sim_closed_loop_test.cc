@@ -53,6 +53,16 @@ TEST(BoxDistanceTest, KnownValues) {
   EXPECT_NEAR(BoxDistance(a, {{3.0, 0}, M_PI / 4, 2.0, 2.0}), 2.0 - std::sqrt(2.0), 1e-12);
 }
 
+TEST(QuantileTest, InterpolatesBetweenOrderStatistics) {
+  EXPECT_DOUBLE_EQ(Quantile({4, 1, 3, 2}, 0.5), 2.5);
+  std::vector<double> twenty;
+  for (int i = 1; i <= 20; ++i) twenty.push_back(i);
+  EXPECT_DOUBLE_EQ(Quantile(twenty, 0.95), 19.05);
+  EXPECT_DOUBLE_EQ(Quantile(twenty, 1.0), 20.0);
+  EXPECT_DOUBLE_EQ(Quantile({7}, 0.95), 7.0);
+  EXPECT_EQ(Quantile({}, 0.5), 0.0);
+}
+
 TEST(SceneAtStepTest, ReplacesTheEgoAndHidesItsFuture) {
   const Scene scene = StraightRoad();
   const int step = scene.current_index() + 5;

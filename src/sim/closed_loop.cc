@@ -56,7 +56,8 @@ bool ReachedGoal(const PlanningGoal& goal, const Vec2& p) {
   return Distance(p, goal.position) <= goal.tolerance_m;
 }
 
-/// The q-quantile of `values` (linear interpolation between order statistics); 0 when empty.
+}  // namespace
+
 double Quantile(std::vector<double> values, double q) {
   if (values.empty()) return 0.0;
   std::sort(values.begin(), values.end());
@@ -65,8 +66,6 @@ double Quantile(std::vector<double> values, double q) {
   const std::size_t hi = std::min(values.size() - 1, lo + 1);
   return values[lo] + (position - static_cast<double>(lo)) * (values[hi] - values[lo]);
 }
-
-}  // namespace
 
 double BoxDistance(const OrientedBox& a, const OrientedBox& b) {
   if (BoxesOverlap(a, b)) return 0.0;

@@ -16,15 +16,6 @@
 namespace occplan::sim {
 namespace {
 
-double Quantile(std::vector<double> values, double q) {
-  if (values.empty()) return 0.0;
-  std::sort(values.begin(), values.end());
-  const double position = q * static_cast<double>(values.size() - 1);
-  const std::size_t lo = static_cast<std::size_t>(std::floor(position));
-  const std::size_t hi = std::min(values.size() - 1, lo + 1);
-  return values[lo] + (position - static_cast<double>(lo)) * (values[hi] - values[lo]);
-}
-
 double Mean(const std::vector<double>& values) {
   if (values.empty()) return 0.0;
   double sum = 0.0;

@@ -128,6 +128,10 @@ std::vector<AgentState> DrivenEgoStates(const Scene& scene, const EpisodeResult&
 std::vector<std::string> CheckExpectations(const ExpectationsSpec& expectations,
                                            const EpisodeResult& episode);
 
+/// The q-quantile (q in [0, 1]) of `values`, interpolating linearly between order statistics;
+/// 0 for no values. The per-cycle medians and 95th percentiles of episodes and comparisons.
+double Quantile(std::vector<double> values, double q);
+
 /// Least distance between two boxes [m]: 0 when they overlap.
 double BoxDistance(const OrientedBox& a, const OrientedBox& b);
 
