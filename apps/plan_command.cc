@@ -63,21 +63,11 @@ int RunPlan(const PlanFlags& flags) {
   // Every flag is checked before anything is computed or written.
   CheckOutputExtension(flags.out_path, {".json"});
   if (!flags.picture_path.empty()) CheckOutputExtension(flags.picture_path, {".png", ".svg"});
-  const std::vector<std::string> predictors = HypothesisPredictorNames();
-  if (std::find(predictors.begin(), predictors.end(), flags.predictor) == predictors.end())
-    throw std::runtime_error(fmt::format("--predictor '{}' is unknown (use {})", flags.predictor,
-                                         JoinNames(predictors)));
-  if (IsLearned(flags.predictor) && flags.model_path.empty())
-    throw std::runtime_error(
-        fmt::format("--predictor {} needs --model FILE (a checkpoint written by occplan train)",
-                    flags.predictor));
+  CheckPredictorFlags(flags.predictor, flags.model_path, flags.observe.occlusion_level);
   const std::vector<std::string> refiners = planners::RefinerNames();
   if (std::find(refiners.begin(), refiners.end(), config.planner.refiner) == refiners.end())
     throw std::runtime_error(fmt::format("--refiner '{}' is unknown (use {})",
                                          config.planner.refiner, JoinNames(refiners)));
-  if (!(flags.observe.occlusion_level >= 0.0 && flags.observe.occlusion_level <= 1.0))
-    throw std::runtime_error(
-        fmt::format("--occlusion-level {} must be in [0, 1]", flags.observe.occlusion_level));
 
   planners::PlanningCycleOptions options;
   options.observation = flags.observe.ToOptions();

@@ -7,10 +7,12 @@
 #include <cmath>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "occplan/predict/hypothesis_predictor.h"
 #include "occplan/render/layers.h"
 #include "occplan/render/picture.h"
 #include "occplan/render/prediction_layers.h"
@@ -25,6 +27,20 @@ std::string JoinNames(const std::vector<std::string>& names) {
   std::string list;
   for (const std::string& name : names) list += (list.empty() ? "" : ", ") + name;
   return list;
+}
+
+void CheckPredictorFlags(const std::string& predictor, const std::string& model_path,
+                         double occlusion_level) {
+  const std::vector<std::string> predictors = HypothesisPredictorNames();
+  if (std::find(predictors.begin(), predictors.end(), predictor) == predictors.end())
+    throw std::runtime_error(
+        fmt::format("--predictor '{}' is unknown (use {})", predictor, JoinNames(predictors)));
+  if (IsLearned(predictor) && model_path.empty())
+    throw std::runtime_error(fmt::format(
+        "--predictor {} needs --model FILE (a checkpoint written by occplan train)", predictor));
+  if (!(occlusion_level >= 0.0 && occlusion_level <= 1.0))
+    throw std::runtime_error(
+        fmt::format("--occlusion-level {} must be in [0, 1]", occlusion_level));
 }
 
 namespace {

@@ -16,6 +16,11 @@ bool IsLearned(const std::string& predictor);
 /// "a, b, c".
 std::string JoinNames(const std::vector<std::string>& names);
 
+/// The flags every closed-loop command shares: a known --predictor, a --model for the learned
+/// ones, and --occlusion-level in [0, 1]. Throws std::runtime_error naming the flag.
+void CheckPredictorFlags(const std::string& predictor, const std::string& model_path,
+                         double occlusion_level);
+
 /// "SCENE  —  PREDICTOR: N hypotheses (H hidden), plan STATUS (P m, T ms)".
 std::string PlanPictureTitle(const Scene& scene, const planners::PlanningCycleResult& cycle,
                              const std::string& predictor);

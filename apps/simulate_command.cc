@@ -76,17 +76,7 @@ int RunSimulate(const SimulateFlags& flags) {
   // Every flag is checked before anything is computed or written.
   CheckOutputExtension(flags.out_path, {".json"});
   if (!flags.picture_path.empty()) CheckOutputExtension(flags.picture_path, {".png", ".svg"});
-  const std::vector<std::string> predictors = HypothesisPredictorNames();
-  if (std::find(predictors.begin(), predictors.end(), flags.predictor) == predictors.end())
-    throw std::runtime_error(fmt::format("--predictor '{}' is unknown (use {})", flags.predictor,
-                                         JoinNames(predictors)));
-  if (IsLearned(flags.predictor) && flags.model_path.empty())
-    throw std::runtime_error(
-        fmt::format("--predictor {} needs --model FILE (a checkpoint written by occplan train)",
-                    flags.predictor));
-  if (!(flags.observe.occlusion_level >= 0.0 && flags.observe.occlusion_level <= 1.0))
-    throw std::runtime_error(
-        fmt::format("--occlusion-level {} must be in [0, 1]", flags.observe.occlusion_level));
+  CheckPredictorFlags(flags.predictor, flags.model_path, flags.observe.occlusion_level);
   if (!(flags.replan_every_s > 0.0) || !std::isfinite(flags.replan_every_s))
     throw std::runtime_error(fmt::format("--replan-every {} must be > 0", flags.replan_every_s));
   if (!(flags.duration_s >= 0.0) || !std::isfinite(flags.duration_s))

@@ -492,16 +492,7 @@ TEST(PlanCommandTest, BadFlagsGiveOneLineErrorsAndNoOutput) {
       {{"--predictor", "worst-case", "--occlusion-level", "1.5"}, "--occlusion-level"},
       {{"--predictor", "worst-case", "--refiner", "newton"}, "newton"},
   };
-  for (const auto& [flags, expected] : cases) {
-    std::vector<std::string> args = {"plan", "generated:straight:3", "--out", out};
-    args.insert(args.end(), flags.begin(), flags.end());
-    const testing::CliResult run = testing::RunCli(args);
-    SCOPED_TRACE(expected);
-    EXPECT_NE(run.exit_code, 0);
-    EXPECT_THAT(run.err, HasSubstr(expected));
-    EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
-    EXPECT_FALSE(std::filesystem::exists(out));
-  }
+  testing::ExpectOneLineErrorsAndNoOutput({"plan", "generated:straight:3", "--out", out}, cases, out);
 }
 
 }  // namespace

@@ -224,16 +224,7 @@ TEST(SimulateCommandTest, BadFlagsGiveOneLineErrorsAndNoOutput) {
       {{"--predictor", "none", "--duration", "-1"}, "--duration"},
       {{"--predictor", "none", "--occlusion-level", "2"}, "--occlusion-level"},
   };
-  for (const auto& [flags, expected] : cases) {
-    std::vector<std::string> args = {"simulate", "generated:straight:3", "--out", out};
-    args.insert(args.end(), flags.begin(), flags.end());
-    const testing::CliResult run = testing::RunCli(args);
-    SCOPED_TRACE(expected);
-    EXPECT_NE(run.exit_code, 0);
-    EXPECT_THAT(run.err, HasSubstr(expected));
-    EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
-    EXPECT_FALSE(std::filesystem::exists(out));
-  }
+  testing::ExpectOneLineErrorsAndNoOutput({"simulate", "generated:straight:3", "--out", out}, cases, out);
 }
 
 }  // namespace

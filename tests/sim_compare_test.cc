@@ -122,16 +122,7 @@ TEST(CompareCommandTest, WritesTablesAndPlotsAndRefusesBadFlags) {
        "/nonexistent/matchinformer-small.pt"},
       {{"--scenarios", "/nonexistent/dir", "--predictors", "none"}, "/nonexistent/dir"},
   };
-  for (const auto& [flags, expected] : cases) {
-    std::vector<std::string> args = {"compare", "--out", bad};
-    args.insert(args.end(), flags.begin(), flags.end());
-    const testing::CliResult r = testing::RunCli(args);
-    SCOPED_TRACE(expected);
-    EXPECT_NE(r.exit_code, 0);
-    EXPECT_THAT(r.err, HasSubstr(expected));
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    EXPECT_FALSE(std::filesystem::exists(bad));
-  }
+  testing::ExpectOneLineErrorsAndNoOutput({"compare", "--out", bad}, cases, bad);
 }
 
 }  // namespace

@@ -122,6 +122,22 @@ CliResult RunCli(const std::vector<std::string>& args) {
   return r;
 }
 
+void ExpectOneLineErrorsAndNoOutput(
+    const std::vector<std::string>& base,
+    const std::vector<std::pair<std::vector<std::string>, std::string>>& cases,
+    const std::string& output) {
+  for (const auto& [flags, expected] : cases) {
+    std::vector<std::string> args = base;
+    args.insert(args.end(), flags.begin(), flags.end());
+    const CliResult run = RunCli(args);
+    SCOPED_TRACE(expected);
+    EXPECT_NE(run.exit_code, 0);
+    EXPECT_NE(run.err.find(expected), std::string::npos) << run.err;
+    EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
+    EXPECT_FALSE(fs::exists(output)) << output;
+  }
+}
+
 std::string SaveFreshCheckpoint(const std::string& preset, const std::string& path,
                                 std::uint64_t seed) {
   torch::manual_seed(seed);

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "occplan/scene/scene.h"
@@ -44,6 +45,14 @@ struct CliResult {
 };
 /// Runs the built `occplan` binary with `args` (shell-quoted here).
 CliResult RunCli(const std::vector<std::string>& args);
+
+/// For each (extra flags, expected text) case: runs the CLI with `base` + the flags and expects
+/// a non-zero exit, one line on stderr containing the text, and nothing at `output` (a file or
+/// directory the command would write).
+void ExpectOneLineErrorsAndNoOutput(
+    const std::vector<std::string>& base,
+    const std::vector<std::pair<std::vector<std::string>, std::string>>& cases,
+    const std::string& output);
 
 /// Every scenarios/*.yaml file of the source tree, sorted by path.
 std::vector<std::string> ScenarioFiles();

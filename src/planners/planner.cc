@@ -31,17 +31,6 @@ std::string FieldError(const std::string& field, T value, const std::string& rul
 }
 
 /// The ego's state at the scene's current step, clamped to the limits.
-EgoState StartState(const Scene& scene, const VehicleLimits& limits) {
-  const AgentState& now = scene.ego().states[scene.current_index()];
-  EgoState start;
-  start.x_m = now.x;
-  start.y_m = now.y;
-  start.heading_rad = now.heading;
-  start.speed_mps =
-      std::clamp(std::hypot(now.vx, now.vy), limits.min_speed_mps, limits.max_speed_mps);
-  start.steering_rad = 0.0;
-  return start;
-}
 
 /// The goal's desired speed (finite and >= 0: Scene::Validate), else PlanningGoal's default.
 double ReferenceSpeed(const Scene& scene, const VehicleLimits& limits) {
@@ -111,6 +100,18 @@ void CountHypotheses(const Scene& scene, const HypothesisSet& set, PlanLoad* loa
 }
 
 }  // namespace
+
+EgoState StartState(const Scene& scene, const VehicleLimits& limits) {
+  const AgentState& now = scene.ego().states[scene.current_index()];
+  EgoState start;
+  start.x_m = now.x;
+  start.y_m = now.y;
+  start.heading_rad = now.heading;
+  start.speed_mps =
+      std::clamp(std::hypot(now.vx, now.vy), limits.min_speed_mps, limits.max_speed_mps);
+  start.steering_rad = 0.0;
+  return start;
+}
 
 std::vector<RefinementObstacle> SelectRefinementObstacles(const collision::CollisionWorld& world,
                                                           const EgoTrajectory& warm_start,

@@ -162,13 +162,7 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
   const double ego_length = ego_now.length, ego_width = ego_now.width;
   std::vector<AgentState> ego_states(scene.ego().states.begin(),
                                      scene.ego().states.begin() + start_step + 1);
-  EgoState state;
-  state.x_m = ego_now.x;
-  state.y_m = ego_now.y;
-  state.heading_rad = ego_now.heading;
-  state.speed_mps =
-      std::clamp(std::hypot(ego_now.vx, ego_now.vy), limits.min_speed_mps, limits.max_speed_mps);
-  state.steering_rad = 0.0;
+  EgoState state = planners::StartState(scene, limits);
   ego_states.back() = ToAgentState(state, ego_length, ego_width);
 
   EpisodeResult result;

@@ -198,6 +198,10 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
 PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
                           const PlannerOptions& options, const EgoState& start);
 
+/// The ego's start state PlanTrajectory uses by default: its box centre and heading at the
+/// scene's current step, speed |(vx, vy)| clamped to the limits, steering 0, t = 0.
+EgoState StartState(const Scene& scene, const VehicleLimits& limits);
+
 /// The reference path PlanTrajectory follows [m], scene frame (see PlanTrajectory).
 std::vector<Vec2> PlanningReferencePath(const Scene& scene);
 
