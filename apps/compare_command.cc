@@ -42,14 +42,6 @@ struct CompareFlags {
   std::string out_dir;
 };
 
-std::vector<std::string> SplitComma(const std::string& text) {
-  std::vector<std::string> parts;
-  std::stringstream in(text);
-  for (std::string part; std::getline(in, part, ',');)
-    if (!part.empty()) parts.push_back(part);
-  return parts;
-}
-
 /// Scenario files of --scenarios: each a .yaml file or a directory of them (sorted).
 std::vector<sim::ComparisonScene> LoadScenarioScenes(const std::vector<std::string>& inputs) {
   namespace fs = std::filesystem;

@@ -21,6 +21,8 @@
 #include "cli_common.h"
 #include "evaluate_command.h"
 #include "plan_command.h"
+#include "plan_picture.h"
+#include "run_closed_loop.h"
 #include "simulate_command.h"
 #include "compare_command.h"
 #include "predict_command.h"
@@ -103,8 +105,10 @@ int Main(int argc, char** argv) {
   // occplan run: the main job on the built-in default.
   CLI::App* run = app.add_subcommand(
       "run",
-      "The main job: generate a scene, ray-cast it from the ego, write its picture and info");
-  std::string run_layout = "random", run_out = "out";
+      "The main job: generate a scene, ray-cast it from the ego, draw it, and drive it closed "
+      "loop with each predictor (planner load side by side, pictures)");
+  std::string run_layout = "random", run_out = "out", run_predictors = "matchinformer,sceneinformer";
+  RunClosedLoopFlags run_loop;
   std::uint64_t run_scene_seed = 1;
   ObserveFlags run_flags;
   run->add_option("--layout", run_layout,
@@ -114,6 +118,16 @@ int Main(int argc, char** argv) {
       ->capture_default_str();
   run_flags.AddTo(run);
   run->add_option("--out", run_out, "Output directory")->capture_default_str();
+  run->add_option("--predictors", run_predictors,
+                  "Closed-loop predictors, comma-separated (the first one's re-plans are drawn); "
+                  "'' for none")
+      ->capture_default_str();
+  run->add_option("--models", run_loop.models_dir,
+                  "Directory of the learned predictors' NAME-small.pt checkpoints")
+      ->capture_default_str();
+  run->add_option("--duration", run_loop.duration_s,
+                  "Seconds to simulate (0: the whole logged future)")
+      ->capture_default_str();
 
   CLI::App* scene_cmd = app.add_subcommand("scene", "Generate, inspect and draw scenes");
   scene_cmd->require_subcommand(1);
@@ -184,6 +198,11 @@ int Main(int argc, char** argv) {
   if (compare_handler) return compare_handler();
   if (*run) {
     const ObservationOptions options = run_flags.ToOptions();
+    run_loop.predictors = SplitComma(run_predictors);
+    run_loop.occlusion_level = run_flags.occlusion_level;
+    run_loop.seed = run_flags.seed;
+    run_loop.sensor_range_m = run_flags.sensor_range_m;
+    CheckRunClosedLoopFlags(run_loop);
     GeneratorOptions gen;
     if (run_layout != "random") gen.layout = ParseLayoutKind(run_layout);
     const ScenarioSpec spec = GenerateScenarioSpec(gen, run_scene_seed);
@@ -197,6 +216,8 @@ int Main(int argc, char** argv) {
     PrintInfoText(j);
     std::printf("wrote %s/scene.yaml, %s/scene.png, %s/info.json\n", run_out.c_str(),
                 run_out.c_str(), run_out.c_str());
+    const std::vector<std::string> written = RunClosedLoop(scene, run_loop, run_out);
+    if (!written.empty()) std::printf("wrote %s\n", JoinNames(written).c_str());
     return 0;
   }
   if (*generate) {

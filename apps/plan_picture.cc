@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <stdexcept>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -21,6 +22,14 @@ namespace occplan::cli {
 
 bool IsLearned(const std::string& predictor) {
   return predictor == "matchinformer" || predictor == "sceneinformer";
+}
+
+std::vector<std::string> SplitComma(const std::string& text) {
+  std::vector<std::string> parts;
+  std::stringstream in(text);
+  for (std::string part; std::getline(in, part, ',');)
+    if (!part.empty()) parts.push_back(part);
+  return parts;
 }
 
 std::string JoinNames(const std::vector<std::string>& names) {

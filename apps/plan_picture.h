@@ -13,6 +13,9 @@ namespace occplan::cli {
 /// True for the predictors that need a checkpoint.
 bool IsLearned(const std::string& predictor);
 
+/// The non-empty parts of "a,b,,c" (a, b, c).
+std::vector<std::string> SplitComma(const std::string& text);
+
 /// "a, b, c".
 std::string JoinNames(const std::vector<std::string>& names);
 

@@ -137,27 +137,9 @@ int RunSimulate(const SimulateFlags& flags) {
     written.push_back(flags.picture_path);
   }
   if (!flags.frames_dir.empty()) {
-    std::filesystem::create_directories(flags.frames_dir);
-    std::vector<std::string> captions;
-    const std::vector<AgentState> ego_states = sim::DrivenEgoStates(scene, episode);
-    for (std::size_t i = 0; i < episode.cycles.size(); ++i) {
-      const sim::EpisodeCycle& c = episode.cycles[i];
-      if (!c.detail) continue;
-      const std::vector<AgentState> upto(ego_states.begin(), ego_states.begin() + c.step + 1);
-      const Scene at = sim::SceneAtStep(scene, c.step, upto);
-      const std::string caption =
-          fmt::format("t = {:.1f} s: {} hypotheses ({} hidden), {} objects, plan {} ({:.1f} ms)",
-                      c.t_s, c.load.hypotheses, c.load.hidden_hypotheses,
-                      c.load.collision_objects, planners::PlanStatusName(c.status), c.planning_ms);
-      SavePlanPicture(at, *c.detail, options.cycle,
-                      fmt::format("{}/frame_{:03d}.png", flags.frames_dir, i),
-                      fmt::format("{}  —  {}  —  {}", scene.scenario_id(), flags.predictor, caption));
-      captions.push_back(caption);
-    }
-    WriteFileAtomically(flags.frames_dir + "/index.html",
-                        FramesPage(scene.scenario_id() + " — " + flags.predictor, captions));
-    written.push_back(flags.frames_dir + "/index.html (" + std::to_string(captions.size()) +
-                      " frames)");
+    const int frames = SaveEpisodeFrames(scene, episode, options.cycle, flags.predictor,
+                                         flags.frames_dir);
+    written.push_back(flags.frames_dir + "/index.html (" + std::to_string(frames) + " frames)");
   }
 
   std::printf("%s with %s: %s after %.1f s (%s)\n", scene.scenario_id().c_str(),
@@ -199,6 +181,30 @@ int RunSimulate(const SimulateFlags& flags) {
 }
 
 }  // namespace
+
+int SaveEpisodeFrames(const Scene& scene, const sim::EpisodeResult& episode,
+                      const planners::PlanningCycleOptions& cycle_options,
+                      const std::string& predictor, const std::string& frames_dir) {
+  std::filesystem::create_directories(frames_dir);
+  std::vector<std::string> captions;
+  const std::vector<AgentState> ego_states = sim::DrivenEgoStates(scene, episode);
+  for (std::size_t i = 0; i < episode.cycles.size(); ++i) {
+    const sim::EpisodeCycle& c = episode.cycles[i];
+    if (!c.detail) continue;
+    const std::vector<AgentState> upto(ego_states.begin(), ego_states.begin() + c.step + 1);
+    const Scene at = sim::SceneAtStep(scene, c.step, upto);
+    const std::string caption =
+        fmt::format("t = {:.1f} s: {} hypotheses ({} hidden), {} objects, plan {} ({:.1f} ms)",
+                    c.t_s, c.load.hypotheses, c.load.hidden_hypotheses, c.load.collision_objects,
+                    planners::PlanStatusName(c.status), c.planning_ms);
+    SavePlanPicture(at, *c.detail, cycle_options, fmt::format("{}/frame_{:03d}.png", frames_dir, i),
+                    fmt::format("{}  —  {}  —  {}", scene.scenario_id(), predictor, caption));
+    captions.push_back(caption);
+  }
+  WriteFileAtomically(frames_dir + "/index.html",
+                      FramesPage(scene.scenario_id() + " — " + predictor, captions));
+  return static_cast<int>(captions.size());
+}
 
 CLI::App* AddSimulateCommand(CLI::App& app, std::function<int()>* handler) {
   auto flags = std::make_shared<SimulateFlags>();

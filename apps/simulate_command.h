@@ -4,6 +4,11 @@
 #include <CLI/CLI.hpp>
 
 #include <functional>
+#include <string>
+
+#include "occplan/planners/planner.h"
+#include "occplan/scene/scene.h"
+#include "occplan/sim/closed_loop.h"
 
 namespace occplan::cli {
 
@@ -14,5 +19,12 @@ namespace occplan::cli {
 /// When the command line selects it, parsing sets `*handler` to a function that runs it and
 /// returns the exit code (errors are thrown as exceptions naming the flag, file or value).
 CLI::App* AddSimulateCommand(CLI::App& app, std::function<int()>* handler);
+
+/// Draws every re-plan of `episode` (simulated with keep_cycles) as frames_dir/frame_NNN.png —
+/// the scene as that cycle saw it, its hypotheses and its plan — and writes frames_dir/index.html,
+/// a page that plays them. Returns the number of frames.
+int SaveEpisodeFrames(const Scene& scene, const sim::EpisodeResult& episode,
+                      const planners::PlanningCycleOptions& cycle_options,
+                      const std::string& predictor, const std::string& frames_dir);
 
 }  // namespace occplan::cli

@@ -6,7 +6,9 @@
 hypotheses:
   existence_threshold: 0.5
   mode_probability_floor: 0.05
-  min_heading_displacement_m: 0.01
+  observed_constant_velocity_probability: 0.5
+  emergence_probability: 0
+  min_heading_displacement_m: 0.5
   class_without_class_head: vehicle
   vehicle_length_m: 4.5
   vehicle_width_m: 1.9
@@ -42,6 +44,7 @@ planner:
   obstacle_selection_radius_m: 5
   refinement_passes: 2
   fallback_deceleration_mps2: 4
+  emergency_deceleration_mps2: 6
   sampler:
     horizon_s: 4
     step_s: 0.1

@@ -84,11 +84,35 @@ TEST(CliTest, SeedFixesTheOcclusionDraw) {
 
 TEST(CliTest, RunWritesPictureSceneAndInfo) {
   const std::string dir = testing::TempDir() + "/out";
-  const auto r = RunCli({"run", "--layout", "straight", "--scene-seed", "4", "--out", dir});
+  const auto r = RunCli({"run", "--layout", "straight", "--scene-seed", "4", "--out", dir,
+                         "--predictors", "none,oracle", "--duration", "1"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  for (const char* f : {"scene.yaml", "scene.png", "info.json"})
+  for (const char* f : {"scene.yaml", "scene.png", "info.json", "episode-none.json",
+                        "episode-none.png", "episode-oracle.json", "episode-oracle.png",
+                        "frames-none/index.html", "frames-none/frame_000.png", "load.md"})
     EXPECT_TRUE(fs::exists(dir + "/" + f)) << f;
+  EXPECT_FALSE(fs::exists(dir + "/frames-oracle")) << "only the first predictor's frames";
   EXPECT_NO_THROW(nlohmann::json::parse(testing::ReadFile(dir + "/info.json")));
+  const nlohmann::json episode = nlohmann::json::parse(testing::ReadFile(dir + "/episode-oracle.json"));
+  EXPECT_EQ(episode["predictor"], "oracle");
+  EXPECT_NEAR(episode["duration_s"].get<double>(), 1.0, 1e-9);
+  // The printed load table has one row per predictor, in order.
+  const std::size_t none_row = r.out.find("| none |"), oracle_row = r.out.find("| oracle |");
+  ASSERT_NE(none_row, std::string::npos) << r.out;
+  ASSERT_NE(oracle_row, std::string::npos) << r.out;
+  EXPECT_LT(none_row, oracle_row);
+}
+
+TEST(CliTest, RunChecksItsClosedLoopFlagsBeforeWritingAnything) {
+  const std::string dir = testing::TempDir() + "/run-bad";
+  ExpectOneLineError(RunCli({"run", "--out", dir, "--predictors", "psychic"}),
+                     "--predictors: 'psychic' is unknown");
+  ExpectOneLineError(
+      RunCli({"run", "--out", dir, "--predictors", "matchinformer", "--models", dir + "/none"}),
+      "needs " + dir + "/none/matchinformer-small.pt");
+  ExpectOneLineError(RunCli({"run", "--out", dir, "--predictors", "none", "--duration", "-1"}),
+                     "--duration -1 must be >= 0");
+  EXPECT_FALSE(fs::exists(dir));
 }
 
 TEST(CliTest, BadInputsGiveOneLineErrors) {

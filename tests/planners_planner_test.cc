@@ -27,6 +27,7 @@ namespace {
 
 using ::testing::HasSubstr;
 using ::testing::IsEmpty;
+using ::testing::Not;
 
 constexpr double kSpeed = 8.0;  // Start and desired speed [m/s].
 
@@ -287,6 +288,71 @@ TEST(PlannerTest, StartInCollisionFallsBackToBraking) {
   EXPECT_LT(result.trajectory.states.back().t_s, 4.0 + 1e-9);
 }
 
+TEST(PlannerTest, AFallbackBrakesHardOnlyWhenTheComfortableStopIsNotClear) {
+  // Start in collision: the comfortable stop overlaps the obstacle, so the fallback brakes at
+  // the emergency deceleration.
+  const Scene blocked = RoadScene({{{-3, -2}, {3, -2}, {3, 2}, {-3, 2}}});
+  const PlanResult hard = PlanTrajectory(blocked, EmptySet(), FastOptions("ipopt"));
+  EXPECT_EQ(hard.status, PlanStatus::kFallback);
+  EXPECT_THAT(hard.reason, HasSubstr("emergency braking"));
+  ASSERT_FALSE(hard.trajectory.controls.empty());
+  EXPECT_NEAR(hard.trajectory.controls.front().acceleration_mps2, -6.0, 1e-9);
+  ExpectValidTrajectory(hard);
+  // A cycle that fails before it has a world (an invalid hypothesis set) stops comfortably.
+  HypothesisSet set = EmptySet();
+  set.hypotheses.push_back(CrossingCar(1.0));
+  set.hypotheses[0].modes[0].probability = 1.5;
+  const PlanResult soft = PlanTrajectory(RoadScene(), set, FastOptions());
+  EXPECT_EQ(soft.status, PlanStatus::kFallback);
+  EXPECT_THAT(soft.reason, Not(HasSubstr("emergency")));
+  ASSERT_FALSE(soft.trajectory.controls.empty());
+  EXPECT_NEAR(soft.trajectory.controls.front().acceleration_mps2, -4.0, 1e-9);
+  // The emergency deceleration may not be gentler than the comfortable one.
+  PlannerOptions bad = FastOptions();
+  bad.emergency_deceleration_mps2 = 3.0;
+  EXPECT_THROW(ValidatePlannerOptions(bad), std::invalid_argument);
+}
+
+TEST(PlannerTest, ModesThatRunTogetherAddTheirProbabilities) {
+  // An observed pedestrian (existence 1) with four modes of 0.25: together for 1 s, then fanning
+  // out 1 m apart per second in four directions.
+  Hypothesis h;
+  h.type = AgentType::kPedestrian;
+  h.length_m = h.width_m = 0.6;
+  const Vec2 directions[4] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
+  for (const Vec2& d : directions) {
+    HypothesisMode mode;
+    mode.probability = 0.25;
+    for (int k = 1; k <= kHypothesisSteps; ++k) {
+      const double t = 0.1 * k;
+      mode.positions.push_back(Vec2{20, 0} + d * std::max(0.0, t - 1.0));
+      mode.headings.push_back(0.0);
+    }
+    h.modes.push_back(mode);
+  }
+  EXPECT_DOUBLE_EQ(CoLocatedModeProbability(h, 0, 0), 1.0);   // 0.1 s: all four together
+  EXPECT_DOUBLE_EQ(CoLocatedModeProbability(h, 2, 11), 1.0);  // 1.2 s: 0.4 m apart at most
+  EXPECT_DOUBLE_EQ(CoLocatedModeProbability(h, 1, 39), 0.25); // 4 s: 3 m apart
+  // In the world: the first slices weigh 1 (forbidden at 0.3), the late ones 0.25 (risk).
+  HypothesisSet set = EmptySet();
+  set.hypotheses.push_back(h);
+  const collision::CollisionWorld world =
+      BuildCollisionWorld(RoadScene(), set, collision::CollisionWorldOptions{});
+  int heavy = 0, light = 0;
+  for (const collision::WorldObject& o : world.objects()) {
+    if (o.hypothesis_index != 0) continue;
+    if (o.slice_index <= 9) {
+      EXPECT_DOUBLE_EQ(o.weight, 1.0) << o.slice_index;
+      ++heavy;
+    } else if (o.slice_index >= 30) {
+      EXPECT_DOUBLE_EQ(o.weight, 0.25) << o.slice_index;
+      ++light;
+    }
+  }
+  EXPECT_EQ(heavy, 4 * 10);
+  EXPECT_EQ(light, 4 * 10);
+}
+
 TEST(PlannerTest, AnExceptionInsideTheCycleIsAFallbackWithItsMessage) {
   HypothesisSet set = EmptySet();
   set.hypotheses.push_back(CrossingCar(1.0));
@@ -336,6 +402,8 @@ TEST(PlannerTest, CollisionWorldHoldsStaticObjectsAndEveryModeSlice) {
   two_modes.modes.push_back(two_modes.modes[0]);
   two_modes.modes[0].probability = 0.75;
   two_modes.modes[1].probability = 0.25;
+  // 10 m apart at every step: neither adds to the other (CoLocatedModeProbability).
+  for (Vec2& p : two_modes.modes[1].positions) p.x += 10.0;
   set.hypotheses.push_back(two_modes);
   set.hypotheses.push_back(CrossingCar(1.0));
   Hypothesis ego = CrossingCar(1.0);

@@ -108,9 +108,33 @@ TEST(HypothesisRulesTest, HeadingsFollowDisplacementsAndHoldWhenStill) {
   EXPECT_DOUBLE_EQ(headings[1], 0.0);  // no move: the previous heading
   EXPECT_DOUBLE_EQ(headings[2], M_PI_2);
   EXPECT_DOUBLE_EQ(headings[3], M_PI_2);  // 5 mm is below the 1 cm rule
-  EXPECT_DOUBLE_EQ(headings[4], M_PI);
+  // Measured from the last turning point (1, 1), not from the 5 mm step before.
+  EXPECT_DOUBLE_EQ(headings[4], std::atan2(0.005, -1.0));
   // Never moving at all: the start heading, wrapped.
   EXPECT_EQ(HeadingsFromDisplacements({3, 3}, 3 * M_PI, {{3, 3}}, 0.01), std::vector<double>{M_PI});
+}
+
+TEST(HypothesisRulesTest, JitterSmallerThanTheRuleNeverTurnsTheHeading) {
+  // A standstill predicted with 4 cm of jitter per step in every direction: each step is longer
+  // than 1 cm, but the points never leave the 0.5 m disc around the start.
+  std::vector<Vec2> points;
+  for (int k = 0; k < 40; ++k) {
+    const double angle = 2.1 * k;
+    points.push_back({5.0 + 0.04 * std::cos(angle), -4.7 + 0.04 * std::sin(angle)});
+  }
+  const std::vector<double> headings = HeadingsFromDisplacements({5.0, -4.7}, 0.0, points, 0.5);
+  for (double h : headings) EXPECT_DOUBLE_EQ(h, 0.0);
+  // The same jitter under a 1 cm rule turns the box every step.
+  const std::vector<double> jittery = HeadingsFromDisplacements({5.0, -4.7}, 0.0, points, 0.01);
+  EXPECT_GT(*std::max_element(jittery.begin(), jittery.end()), 1.0);
+  // A slow drift of 0.2 m per step turns every third step at 0.5 m.
+  std::vector<Vec2> drift;
+  for (int k = 1; k <= 6; ++k) drift.push_back({0.2 * k, 0.0});
+  const std::vector<double> slow = HeadingsFromDisplacements({0, 0}, M_PI_2, drift, 0.5);
+  EXPECT_DOUBLE_EQ(slow[0], M_PI_2);
+  EXPECT_DOUBLE_EQ(slow[1], M_PI_2);
+  EXPECT_DOUBLE_EQ(slow[2], 0.0);  // 0.6 m from the start
+  EXPECT_DOUBLE_EQ(slow[4], 0.0);
 }
 
 TEST(HypothesisRulesTest, ConstantVelocityModeMovesAtItsSpeed) {
@@ -397,6 +421,81 @@ TEST(WorstCasePredictorTest, WithoutARouteTheEgoHeadingIsTheRoute) {
   EXPECT_GT(PredictWith("worst-case", scene, obs).HiddenCount(), 0);
 }
 
+// ---------------------------------------------------------------- emergence modes
+
+/// A hidden hypothesis of `type` standing still at `at` with heading `heading`.
+Hypothesis StandingHidden(AgentType type, const Vec2& at, double heading) {
+  Hypothesis h;
+  h.type = type;
+  h.existence_probability = 0.7;
+  h.position = at;
+  h.heading = heading;
+  h.hidden = true;
+  h.track_index = -1;
+  DefaultBoxSize(HypothesisOptions{}, type, &h.length_m, &h.width_m);
+  HypothesisMode still;
+  still.positions.assign(kHypothesisSteps, at);
+  still.headings.assign(kHypothesisSteps, heading);
+  h.modes = {still};
+  return h;
+}
+
+TEST(EmergenceModeTest, HiddenAgentsThatCanReachThePathAheadCrossIt) {
+  const Scene scene(VanBesideTheRoute());  // route y = 0 from the ego at the origin to x = 60
+  HypothesisSet set;
+  set.scenario_id = scene.scenario_id();
+  set.hypotheses = {
+      StandingHidden(AgentType::kPedestrian, {20, 5}, 0.0),        // 0: steps out southwards
+      StandingHidden(AgentType::kPedestrian, {1, 5}, 0.0),         // 1: beside the ego
+      StandingHidden(AgentType::kVehicle, {30, 10}, -M_PI_2),      // 2: drives across
+      StandingHidden(AgentType::kVehicle, {30, 4}, 0.0),           // 3: along the route
+      StandingHidden(AgentType::kCyclist, {30, 2}, -0.3),          // 4: merges at 17°
+      StandingHidden(AgentType::kPedestrian, {20, 50}, 0.0),       // 5: 50 m away: too far
+  };
+  Hypothesis observed = StandingHidden(AgentType::kPedestrian, {20, 5}, 0.0);
+  observed.hidden = false;
+  observed.track_index = 1;
+  set.hypotheses.push_back(observed);  // 6: observed: its future is the predictor's
+  HypothesisPredictorOptions options;
+  EXPECT_DOUBLE_EQ(options.hypotheses.emergence_probability, 0.0);  // off by default
+  options.hypotheses.emergence_probability = 0.6;
+  const HypothesisSet before = set;
+  AddEmergenceModes(scene, options, &set);
+  ValidateHypothesisSet(set);
+
+  const Hypothesis& pedestrian = set.hypotheses[0];
+  ASSERT_EQ(pedestrian.modes.size(), 2u);
+  EXPECT_DOUBLE_EQ(pedestrian.modes[0].probability, 0.6);  // first: the most likely
+  EXPECT_DOUBLE_EQ(pedestrian.modes[1].probability, 0.4);
+  const double v = options.worst_case.pedestrian_speed_mps;
+  for (int k = 0; k < kHypothesisSteps; ++k) {
+    EXPECT_NEAR(pedestrian.modes[0].positions[k].x, 20.0, 1e-9);
+    EXPECT_NEAR(pedestrian.modes[0].positions[k].y, 5.0 - v * 0.1 * (k + 1), 1e-9);
+    EXPECT_NEAR(pedestrian.modes[0].headings[k], -M_PI_2, 1e-12);
+  }
+  EXPECT_LT(pedestrian.modes[0].positions.back().y, 0.0);  // it crosses, it does not stop
+
+  const Hypothesis& vehicle = set.hypotheses[2];
+  ASSERT_EQ(vehicle.modes.size(), 2u);
+  EXPECT_NEAR(vehicle.modes[0].positions[0].y, 10.0 - options.worst_case.vehicle_speed_mps * 0.1,
+              1e-9);
+  EXPECT_NEAR(vehicle.modes[0].positions[0].x, 30.0, 1e-9);
+
+  for (int unchanged : {1, 3, 4, 5, 6}) {
+    EXPECT_EQ(set.hypotheses[unchanged].modes.size(), 1u) << unchanged;
+    EXPECT_DOUBLE_EQ(set.hypotheses[unchanged].modes[0].probability, 1.0) << unchanged;
+  }
+
+  // Probability 0: nothing changes.
+  HypothesisSet untouched = before;
+  options.hypotheses.emergence_probability = 0.0;
+  AddEmergenceModes(scene, options, &untouched);
+  for (std::size_t i = 0; i < untouched.hypotheses.size(); ++i)
+    EXPECT_EQ(untouched.hypotheses[i].modes.size(), 1u);
+  options.hypotheses.emergence_probability = 1.0;
+  EXPECT_THROW(ValidateHypothesisOptions(options.hypotheses), std::invalid_argument);
+}
+
 // ---------------------------------------------------------------- from a Prediction
 
 PredictedMode Line(double probability, const Vec2& from, const Vec2& step) {
@@ -453,8 +552,10 @@ Prediction HandBuiltPrediction() {
 TEST(HypothesesFromPredictionTest, ObservedAgentsThenOccupiedAnchorsWithTheFloorRule) {
   const Scene scene = HiddenPedestrianScene();
   const Observation obs = Observe(scene, Level(1.0), 3);
+  HypothesisOptions model_modes_only;
+  model_modes_only.observed_constant_velocity_probability = 0.0;
   const HypothesisSet set =
-      HypothesesFromPrediction(HandBuiltPrediction(), scene, obs, HypothesisOptions{});
+      HypothesesFromPrediction(HandBuiltPrediction(), scene, obs, model_modes_only);
   ExpectWellFormed(set);
   EXPECT_EQ(set.predictor, "matchinformer");
   ASSERT_EQ(set.hypotheses.size(), 5u);
@@ -504,6 +605,31 @@ TEST(HypothesesFromPredictionTest, ObservedAgentsThenOccupiedAnchorsWithTheFloor
   EXPECT_DOUBLE_EQ(pedestrian.width_m, 0.6);
 }
 
+TEST(HypothesesFromPredictionTest, ObservedAgentsKeepAConstantVelocityModeBesideTheModel) {
+  const Scene scene = HiddenPedestrianScene();
+  const Observation obs = Observe(scene, Level(1.0), 3);
+  HypothesisOptions options;
+  ASSERT_DOUBLE_EQ(options.observed_constant_velocity_probability, 0.5);
+  const HypothesisSet set = HypothesesFromPrediction(HandBuiltPrediction(), scene, obs, options);
+  ExpectWellFormed(set);
+  const Hypothesis& car = set.hypotheses[1];
+  ASSERT_EQ(car.track_index, 3);
+  ASSERT_EQ(car.modes.size(), 3u);
+  // Most likely first: the kinematic mode (0.5), then the model's two scaled by 0.5.
+  EXPECT_DOUBLE_EQ(car.modes[0].probability, 0.5);
+  EXPECT_NEAR(car.modes[1].probability, 0.5 * 0.6 / 0.97, 1e-12);
+  EXPECT_NEAR(car.modes[2].probability, 0.5 * 0.37 / 0.97, 1e-12);
+  const HypothesisMode kinematic =
+      ConstantVelocityMode(car.position, car.heading, ObservedVelocity(scene, obs, 3), options);
+  EXPECT_EQ(car.modes[0].positions, kinematic.positions);
+  // The van had no anchor: its constant-velocity mode alone, as before.
+  EXPECT_EQ(set.hypotheses[0].modes.size(), 1u);
+  // Hidden hypotheses are the model's alone.
+  EXPECT_EQ(set.hypotheses[2].modes.size(), 1u);
+  options.observed_constant_velocity_probability = 1.0;
+  EXPECT_THROW(ValidateHypothesisOptions(options), std::invalid_argument);
+}
+
 TEST(HypothesesFromPredictionTest, ThresholdFloorAndClassDefaultAreOptions) {
   const Scene scene = HiddenPedestrianScene();
   const Observation obs = Observe(scene, Level(1.0), 3);
@@ -515,7 +641,7 @@ TEST(HypothesesFromPredictionTest, ThresholdFloorAndClassDefaultAreOptions) {
   ASSERT_EQ(set.HiddenCount(), 1);
   EXPECT_EQ(set.hypotheses[2].existence_probability, 0.9);
   EXPECT_EQ(set.hypotheses[2].modes.size(), 2u);
-  EXPECT_EQ(set.hypotheses[1].modes.size(), 3u);
+  EXPECT_EQ(set.hypotheses[1].modes.size(), 3u + 1u);  // + the constant-velocity mode
 
   options.existence_threshold = 0.75;
   set = HypothesesFromPrediction(HandBuiltPrediction(), scene, obs, options);
@@ -577,6 +703,8 @@ TEST_P(LearnedHypothesisTest, ObservedAgentsCertainAndHiddenOnesFromAnchorsAbove
   HypothesisPredictorOptions options;
   options.checkpoint = checkpoint;
   options.hypotheses.existence_threshold = grid_occupancy[grid_occupancy.size() / 2];
+  // The rules of HypothesesFromPrediction alone (AddEmergenceModes has its own test).
+  options.hypotheses.emergence_probability = 0.0;
   const int above =
       static_cast<int>(std::count_if(grid_occupancy.begin(), grid_occupancy.end(), [&](double q) {
         return q > options.hypotheses.existence_threshold;
@@ -608,9 +736,10 @@ TEST_P(LearnedHypothesisTest, ObservedAgentsCertainAndHiddenOnesFromAnchorsAbove
   }
   for (const Hypothesis& h : set.hypotheses) {
     EXPECT_GE(h.modes.size(), 1u);
-    EXPECT_LE(h.modes.size(), 6u);
+    EXPECT_LE(h.modes.size(), 6u + (h.hidden ? 0u : 1u));  // + the kinematic mode
     for (const HypothesisMode& m : h.modes)
-      EXPECT_GE(m.probability, options.hypotheses.mode_probability_floor);
+      EXPECT_GE(m.probability, options.hypotheses.mode_probability_floor *
+                                   (h.hidden ? 1.0 : 1.0 - options.hypotheses.observed_constant_velocity_probability));
   }
   EXPECT_EQ(HypothesisSetFromJson(HypothesisSetToJson(set), "learned.json").hypotheses.size(),
             set.hypotheses.size());

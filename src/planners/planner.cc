@@ -223,6 +223,11 @@ void ValidatePlannerOptions(const PlannerOptions& options) {
       !std::isfinite(options.fallback_deceleration_mps2))
     throw std::invalid_argument(FieldError("fallback_deceleration_mps2",
                                            options.fallback_deceleration_mps2, "must be > 0"));
+  if (!(options.emergency_deceleration_mps2 >= options.fallback_deceleration_mps2) ||
+      !std::isfinite(options.emergency_deceleration_mps2))
+    throw std::invalid_argument(FieldError("emergency_deceleration_mps2",
+                                           options.emergency_deceleration_mps2,
+                                           "must be >= fallback_deceleration_mps2"));
   const std::vector<std::string> refiners = RefinerNames();
   if (std::find(refiners.begin(), refiners.end(), options.refiner) == refiners.end()) {
     std::string known;
@@ -239,6 +244,14 @@ void ValidatePlannerOptions(const PlannerOptions& options) {
   problem.warm_start =
       RolloutTrajectory(problem.start, {EgoControl{}}, options.sampler.step_s, problem.limits);
   ValidateRefinement(problem, options.refinement);
+}
+
+double CoLocatedModeProbability(const Hypothesis& hypothesis, int mode, int step) {
+  const Vec2& here = hypothesis.modes[mode].positions[step];
+  double probability = 0.0;
+  for (const HypothesisMode& other : hypothesis.modes)
+    if (Distance(other.positions[step], here) <= hypothesis.width_m) probability += other.probability;
+  return std::min(probability, 1.0);
 }
 
 collision::CollisionWorld BuildCollisionWorld(const Scene& scene, const HypothesisSet& set,
@@ -258,6 +271,10 @@ collision::CollisionWorld BuildCollisionWorld(const Scene& scene, const Hypothes
       std::vector<collision::WorldObject> slices = TrajectorySliceObjects(
           boxes, set.step_duration_s, hypothesis.existence_probability * mode.probability,
           static_cast<int>(h), static_cast<int>(m), options);
+      for (std::size_t k = 0; k < slices.size(); ++k)
+        slices[k].weight = hypothesis.existence_probability *
+                           CoLocatedModeProbability(hypothesis, static_cast<int>(m),
+                                                    static_cast<int>(k));
       objects.insert(objects.end(), std::make_move_iterator(slices.begin()),
                      std::make_move_iterator(slices.end()));
     }
@@ -359,6 +376,15 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
   };
   auto fall_back = [&](const std::string& reason) {
     PlanResult fallback = FallbackPlan(start, options, reason);
+    if (world.size() > 0 &&
+        !VerifyTrajectory(fallback.trajectory, world, limits, ego_now.length, ego_now.width,
+                          options.forbid_weight_threshold)
+             .empty()) {
+      PlannerOptions emergency = options;
+      emergency.fallback_deceleration_mps2 = options.emergency_deceleration_mps2;
+      fallback = FallbackPlan(start, emergency,
+                              reason + "; the comfortable stop is not clear: emergency braking");
+    }
     fallback.load = result.load;
     fallback.sampler_status = result.sampler_status;
     fallback.ompl_status = result.ompl_status;

@@ -329,6 +329,7 @@ void Describe(PlannerOptions* o, Section* s) {
   s->Real("obstacle_selection_radius_m", &o->obstacle_selection_radius_m);
   s->Integer("refinement_passes", &o->refinement_passes);
   s->Real("fallback_deceleration_mps2", &o->fallback_deceleration_mps2);
+  s->Real("emergency_deceleration_mps2", &o->emergency_deceleration_mps2);
   Describe(&o->sampler, &s->Child("sampler"));
   Describe(&o->refinement, &s->Child("refinement"));
   Describe(&o->world, &s->Child("world"));
@@ -337,6 +338,8 @@ void Describe(PlannerOptions* o, Section* s) {
 void Describe(HypothesisOptions* o, Section* s) {
   s->Real("existence_threshold", &o->existence_threshold);
   s->Real("mode_probability_floor", &o->mode_probability_floor);
+  s->Real("observed_constant_velocity_probability", &o->observed_constant_velocity_probability);
+  s->Real("emergence_probability", &o->emergence_probability);
   s->Real("min_heading_displacement_m", &o->min_heading_displacement_m);
   AgentType* type = &o->class_without_class_head;
   s->Scalar(

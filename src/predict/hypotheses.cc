@@ -122,6 +122,12 @@ void ValidateHypothesisOptions(const HypothesisOptions& o) {
                 o.existence_threshold, "must be in [0, 1]");
   RequireOption(o.mode_probability_floor >= 0.0 && o.mode_probability_floor < 1.0,
                 "mode_probability_floor", o.mode_probability_floor, "must be in [0, 1)");
+  RequireOption(o.observed_constant_velocity_probability >= 0.0 &&
+                    o.observed_constant_velocity_probability < 1.0,
+                "observed_constant_velocity_probability", o.observed_constant_velocity_probability,
+                "must be in [0, 1)");
+  RequireOption(o.emergence_probability >= 0.0 && o.emergence_probability < 1.0,
+                "emergence_probability", o.emergence_probability, "must be in [0, 1)");
   RequireOption(o.min_heading_displacement_m >= 0.0, "min_heading_displacement_m",
                 o.min_heading_displacement_m, "must be >= 0");
   const std::pair<const char*, double> sizes[] = {
@@ -164,15 +170,18 @@ std::vector<double> HeadingsFromDisplacements(const Vec2& start, double start_he
                                               double min_displacement_m) {
   std::vector<double> headings;
   headings.reserve(positions.size());
-  Vec2 previous = start;
+  // The heading turns only once the mode has moved min_displacement_m from where it last
+  // turned: a predicted standstill jitters by centimetres per step in random directions, and
+  // a vehicle box turned by that jitter would reach into the next lane.
+  Vec2 last_turn = start;
   double heading = WrapAngle(start_heading);
   for (const Vec2& p : positions) {
-    const Vec2 step = p - previous;
-    if (step.Norm() >= min_displacement_m && step.SquaredNorm() > 0.0) {
-      heading = std::atan2(step.y, step.x);
+    const Vec2 moved = p - last_turn;
+    if (moved.Norm() >= min_displacement_m && moved.SquaredNorm() > 0.0) {
+      heading = std::atan2(moved.y, moved.x);
+      last_turn = p;
     }
     headings.push_back(heading);
-    previous = p;
   }
   return headings;
 }
@@ -307,8 +316,22 @@ HypothesisSet HypothesesFromPrediction(const Prediction& prediction, const Scene
     Hypothesis h = ObservedConstantVelocityHypothesis(scene, observation, track, options);
     const int n = anchor_of_track[track];
     if (n >= 0 && !prediction.anchors[n].modes.empty()) {
-      h.modes = ModesFromPrediction(prediction.anchors[n], h.position, h.heading, options,
-                                    "prediction anchor " + std::to_string(n));
+      std::vector<HypothesisMode> modes = ModesFromPrediction(
+          prediction.anchors[n], h.position, h.heading, options,
+          "prediction anchor " + std::to_string(n));
+      const double p = options.observed_constant_velocity_probability;
+      if (p > 0.0) {
+        // Beside the model's modes: the constant-velocity mode h already holds.
+        for (HypothesisMode& m : modes) m.probability *= 1.0 - p;
+        HypothesisMode kinematic = h.modes.front();
+        kinematic.probability = p;
+        modes.push_back(std::move(kinematic));
+        std::stable_sort(modes.begin(), modes.end(),
+                         [](const HypothesisMode& a, const HypothesisMode& b) {
+                           return a.probability > b.probability;
+                         });
+      }
+      h.modes = std::move(modes);
     }
     set.hypotheses.push_back(std::move(h));
   }

@@ -270,7 +270,7 @@ class WorstCasePredictor : public HypothesisPredictor {
 class LearnedHypothesisPredictor : public HypothesisPredictor {
  public:
   LearnedHypothesisPredictor(const std::string& name, const HypothesisPredictorOptions& options)
-      : name_(name), options_(options.hypotheses) {
+      : name_(name), options_(options) {
     if (options.checkpoint.empty()) {
       throw std::invalid_argument("predictor '" + name +
                                   "' needs a checkpoint file (the checkpoint option is empty)");
@@ -288,14 +288,15 @@ class LearnedHypothesisPredictor : public HypothesisPredictor {
   HypothesisSet Predict(const Scene& scene, const Observation& observation) const override {
     CheckObservationOfScene(scene, observation);
     HypothesisSet set = HypothesesFromPrediction(predictor_->Predict(scene, observation), scene,
-                                                 observation, options_);
+                                                 observation, options_.hypotheses);
+    AddEmergenceModes(scene, options_, &set);
     set.predictor = name_;
     return set;
   }
 
  private:
   std::string name_;
-  HypothesisOptions options_;
+  HypothesisPredictorOptions options_;
   std::unique_ptr<Predictor> predictor_;
 };
 
@@ -358,6 +359,108 @@ std::unique_ptr<HypothesisPredictor> MakeHypothesisPredictor(
   std::string known;
   for (const std::string& n : HypothesisPredictorNames()) known += (known.empty() ? "" : ", ") + n;
   throw std::invalid_argument("unknown hypothesis predictor '" + name + "' (known: " + known + ")");
+}
+
+namespace {
+
+/// Arc length along `path` of the first crossing of the ray from `origin` along `direction`
+/// (unit) with the path at or after arc length `from_s`: the distance along the ray to it, the
+/// point and its arc length; false when the ray misses the path there.
+bool RayCrossesPath(const ArcLengthPath& path, double from_s, const Vec2& origin,
+                    const Vec2& direction, double* ray_distance_m, Vec2* crossing,
+                    double* crossing_s) {
+  const std::vector<Vec2>& points = path.points();
+  double best = std::numeric_limits<double>::infinity();
+  double s_start = 0.0;
+  for (std::size_t i = 0; i + 1 < points.size(); ++i) {
+    const Vec2 a = points[i], b = points[i + 1];
+    const Vec2 edge = b - a;
+    const double edge_length = edge.Norm();
+    const double s_end = s_start + edge_length;
+    if (s_end >= from_s && edge_length > 0.0) {
+      // origin + t·direction = a + u·edge, t >= 0, u in [0, 1].
+      const double denominator = direction.x * edge.y - direction.y * edge.x;
+      if (std::abs(denominator) > 1e-12) {
+        const Vec2 w = a - origin;
+        const double t = (w.x * edge.y - w.y * edge.x) / denominator;
+        const double u = (w.x * direction.y - w.y * direction.x) / denominator;
+        if (t >= 0.0 && u >= 0.0 && u <= 1.0 && s_start + u * edge_length >= from_s &&
+            t < best) {
+          best = t;
+          *crossing = a + edge * u;
+          *crossing_s = s_start + u * edge_length;
+        }
+      }
+    }
+    s_start = s_end;
+  }
+  if (!std::isfinite(best)) return false;
+  *ray_distance_m = best;
+  return true;
+}
+
+}  // namespace
+
+void AddEmergenceModes(const Scene& scene, const HypothesisPredictorOptions& options,
+                       HypothesisSet* set) {
+  const double p = options.hypotheses.emergence_probability;
+  if (!(p > 0.0)) return;
+  const WorstCaseOptions& speeds = options.worst_case;
+  const double horizon_s = kHypothesisSteps * kHypothesisStepSeconds;
+  const double top_speed = std::max({speeds.pedestrian_speed_mps, speeds.cyclist_speed_mps,
+                                     speeds.vehicle_speed_mps});
+  const ArcLengthPath path(EgoReferencePath(scene, top_speed * horizon_s + 50.0));
+  if (path.empty()) return;
+  const AgentState& ego = scene.ego().states[scene.current_index()];
+  double ego_s = 0.0, ego_lateral = 0.0;
+  path.Project(ego.position(), &ego_s, &ego_lateral);
+  // Where an agent can still enter the path ahead of the ego: beyond its front bumper.
+  const double ahead_s = ego_s + 0.5 * ego.length;
+  // 30°: the least angle between a vehicle's or cyclist's heading and the path that counts as
+  // crossing it rather than moving along it.
+  const double kMinCrossingAngle = M_PI / 6.0;
+
+  for (Hypothesis& h : set->hypotheses) {
+    if (!h.hidden || h.track_index >= 0) continue;
+    double speed = speeds.pedestrian_speed_mps;
+    Vec2 target;
+    double distance = 0.0;
+    if (h.type == AgentType::kVehicle || h.type == AgentType::kCyclist) {
+      speed = h.type == AgentType::kVehicle ? speeds.vehicle_speed_mps : speeds.cyclist_speed_mps;
+      const Vec2 direction{std::cos(h.heading), std::sin(h.heading)};
+      double crossing_s = 0.0;
+      if (!RayCrossesPath(path, ahead_s, h.position, direction, &distance, &target, &crossing_s))
+        continue;
+      // Only a crossing or turning movement cuts in: one nearly along the path is a merge,
+      // which the model's own modes describe.
+      const double angle = std::abs(WrapAngle(h.heading - path.HeadingAt(crossing_s)));
+      if (angle < kMinCrossingAngle || angle > M_PI - kMinCrossingAngle) continue;
+    } else {
+      double s = 0.0, lateral = 0.0;
+      path.Project(h.position, &s, &lateral);
+      // Beside or behind the ego's front: it cannot step out ahead of it.
+      if (s < ahead_s) continue;
+      target = path.PointAt(s);
+      distance = Distance(h.position, target);
+    }
+    if (distance > speed * horizon_s) continue;  // cannot reach the path within the horizon
+    HypothesisMode emergence;
+    emergence.probability = p;
+    const Vec2 delta = target - h.position;
+    const double heading = (h.type == AgentType::kVehicle || h.type == AgentType::kCyclist ||
+                            delta.SquaredNorm() == 0.0)
+                               ? h.heading
+                               : std::atan2(delta.y, delta.x);
+    // Straight on through the path at the top speed: the agent crosses, it does not stop on
+    // the ego's path.
+    const Vec2 direction{std::cos(heading), std::sin(heading)};
+    for (int k = 1; k <= kHypothesisSteps; ++k) {
+      emergence.positions.push_back(h.position + direction * (speed * kHypothesisStepSeconds * k));
+      emergence.headings.push_back(heading);
+    }
+    for (HypothesisMode& mode : h.modes) mode.probability *= 1.0 - p;
+    h.modes.insert(h.modes.begin(), std::move(emergence));  // most likely first
+  }
 }
 
 }  // namespace occplan

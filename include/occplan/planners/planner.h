@@ -89,6 +89,11 @@ struct PlannerOptions {
   /// Deceleration of the braking fallback [m/s²], > 0: a firm comfortable stop (applied as
   /// −fallback_deceleration_mps2, clipped to the limits).
   double fallback_deceleration_mps2 = 4.0;
+  /// Deceleration of the emergency fallback [m/s²], >= fallback_deceleration_mps2: when the
+  /// comfortable stop touches a forbidden object of the cycle's world, the fallback brakes at
+  /// this instead (clipped to the limits: 6 m/s² is VehicleLimits' hard braking). The planner
+  /// has no better answer then, and every metre of stopping distance saved counts.
+  double emergency_deceleration_mps2 = 6.0;
   /// How hypotheses and the map become collision objects.
   collision::CollisionWorldOptions world;
 };
@@ -98,11 +103,19 @@ struct PlannerOptions {
 /// options.
 void ValidatePlannerOptions(const PlannerOptions& options);
 
+/// The probability, given that the agent exists, that it is where `mode` puts it at `step`: the
+/// summed probability of its modes whose centres at that step lie within the agent's width of
+/// this one's (this mode included; at most 1). Modes are exclusive, so where they run together
+/// their probabilities add up: an observed pedestrian predicted with six modes of 1/6 each is
+/// certainly at its first few positions, and must not be passable there because its future is
+/// split six ways.
+double CoLocatedModeProbability(const Hypothesis& hypothesis, int mode, int step);
+
 /// The collision world of one cycle: the map's static obstacles and road edges
 /// (collision::MapObstacleObjects), and for every hypothesis × mode × step an oriented box of
 /// the hypothesis's size at the mode's position and heading (collision::TrajectorySliceObjects,
-/// first slice at set.step_duration_s), weighted by existence × mode probability. Hypotheses
-/// standing for the ego (track_index == scene.sdc_index()) are skipped. Throws
+/// first slice at set.step_duration_s), weighted by existence × CoLocatedModeProbability.
+/// Hypotheses standing for the ego (track_index == scene.sdc_index()) are skipped. Throws
 /// std::invalid_argument for an invalid set or options.
 collision::CollisionWorld BuildCollisionWorld(const Scene& scene, const HypothesisSet& set,
                                               const collision::CollisionWorldOptions& options);

@@ -78,9 +78,26 @@ struct HypothesisOptions {
   /// Modes less likely than this are dropped, in [0, 1); the most likely mode is always kept and
   /// the kept modes are renormalised to sum to 1.
   double mode_probability_floor = 0.05;
-  /// A mode step shorter than this keeps the previous step's heading [m], >= 0 (below it the
-  /// direction of a displacement is noise: 0.01 m per 0.1 s step is 0.1 m/s).
-  double min_heading_displacement_m = 0.01;
+  /// Probability of the constant-velocity mode kept beside a learned model's modes for every
+  /// observed agent, in [0, 1) (0: the model's modes alone). The model's modes of an observed
+  /// agent keep the rest of the probability. 0.5: the small shipped models often predict an
+  /// observed pedestrian who is walking into the road as standing still (a jaywalker in
+  /// docs/simulation.md), and an agent the ego sees moving is at least as likely to keep moving
+  /// as to do what the model says; at 0.5 the kinematic mode is forbidden at the planner's 0.3
+  /// threshold. It is the none predictor's mode (ObservedVelocity), the same for both models.
+  double observed_constant_velocity_probability = 0.5;
+  /// Probability of the emergence mode that the learned predictors give each hidden hypothesis,
+  /// in [0, 1) (0: none; AddEmergenceModes). A learned model predicts where a hidden agent is
+  /// and how it usually moves, not the rare move that makes occlusions dangerous: stepping out
+  /// in front of the ego. At 0.6 (with the 0.5 existence threshold and the planner's 0.3 forbid
+  /// threshold every emergence is forbidden) the closed-loop suite got no safer and made less
+  /// progress (docs/simulation.md), so it is off by default.
+  double emergence_probability = 0.0;
+  /// A mode's heading turns only once it has moved this far [m] from where the heading last
+  /// turned, >= 0 (HeadingsFromDisplacements). 0.5 m: a learned standstill jitters by a few
+  /// centimetres per step in random directions, and a vehicle box turned by that jitter reaches
+  /// into the next lane; a vehicle moving at 5 m/s or more turns every step.
+  double min_heading_displacement_m = 0.5;
   /// Class of hidden hypotheses from a model without a class head (SceneInformer). Vehicle by
   /// default: the vehicle box contains the pedestrian and cyclist boxes centred on it, so it
   /// keeps the planner clear of any class that may stand there.
@@ -103,9 +120,10 @@ void ValidateHypothesisOptions(const HypothesisOptions& options);
 void DefaultBoxSize(const HypothesisOptions& options, AgentType type, double* length_m,
                     double* width_m);
 
-/// Headings along a trajectory: step k's heading is the direction from point k-1 to point k
-/// (point -1 being `start`), or step k-1's heading when that displacement is shorter than
-/// `min_displacement_m` (step -1's heading being `start_heading`). Radians in (-pi, pi].
+/// Headings along a trajectory: the heading starts at `start_heading` at `start` and turns to
+/// the direction from the last turning point to point k once point k is at least
+/// `min_displacement_m` from it (point k then becomes the turning point); otherwise step k keeps
+/// step k-1's heading. Radians in (-pi, pi].
 std::vector<double> HeadingsFromDisplacements(const Vec2& start, double start_heading,
                                               const std::vector<Vec2>& positions,
                                               double min_displacement_m);
@@ -136,7 +154,8 @@ void CheckObservationOfScene(const Scene& scene, const Observation& observation)
 /// A learned model's Prediction as hypotheses (docs/hypotheses.md, "From a Prediction"):
 ///   - every observed agent (Observation::observed_agents) with existence 1, its box and pose
 ///     from its current observed state, and the modes of its observed-agent anchor when the
-///     prediction has one (else one constant-velocity mode);
+///     prediction has one, scaled by 1 − observed_constant_velocity_probability beside a
+///     constant-velocity mode of that probability (else the constant-velocity mode alone);
 ///   - every grid anchor with occupancy > existence_threshold as a hidden hypothesis, most
 ///     probable first: existence = occupancy, class = argmax of class_given_occupied (ties to
 ///     vehicle, then pedestrian) or class_without_class_head, box = the class default, pose = the

@@ -90,4 +90,18 @@ std::unique_ptr<HypothesisPredictor> MakeHypothesisPredictor(
 /// heading, `length_m` long.
 std::vector<Vec2> EgoReferencePath(const Scene& scene, double length_m);
 
+/// Gives every hidden hypothesis of `set` that stands for no known track (track_index < 0) an
+/// emergence mode of probability hypotheses.emergence_probability, scaling its other modes by
+/// the rest (nothing changes when it is 0). The mode moves straight at the class's top
+/// plausible speed (worst_case.*_speed_mps) across the ego's reference path (EgoReferencePath)
+/// ahead of the ego's front bumper, when it can reach the path within the 4 s horizon:
+///   - pedestrians and "other": toward the path's nearest point (any direction);
+///   - vehicles and cyclists: along their heading, when that ray crosses the path at 30° or
+///     more (a movement along the path is a merge, which the model's own modes describe); a
+///     hypothesis whose ray misses the path gets no emergence mode.
+/// The mode's headings are its direction of motion (a vehicle's or cyclist's own heading). It
+/// comes first (the most likely mode, as modes are ordered).
+void AddEmergenceModes(const Scene& scene, const HypothesisPredictorOptions& options,
+                       HypothesisSet* set);
+
 }  // namespace occplan
