@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The main job on the built-in default: installs the dependencies, builds occplan, generates a
-# scene, ray-casts it from the ego and writes its picture and summary to out/.
+# The main job on the built-in default: installs the dependencies, builds occplan, generates the
+# default scene, drives it closed loop with MatchInformer and with SceneInformer (the shipped
+# checkpoints in models/), prints their planner load side by side and writes the pictures to out/.
 # Usage: scripts/run-default.sh [occplan run flags...]   (e.g. --layout t-junction --scene-seed 7)
 set -euo pipefail
 cd "$(dirname "$0")/.."
