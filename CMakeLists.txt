@@ -88,7 +88,8 @@ occplan_add_module(model DEPENDS occplan_scene occplan_perception ${TORCH_LIBRAR
 occplan_add_module(train DEPENDS occplan_model occplan_matching occplan_scenario occplan_womd
                    PRIVATE_DEPENDS yaml-cpp)
 # The paper's metrics, and the evaluator that runs trained models over test samples.
-occplan_add_module(eval DEPENDS occplan_scene occplan_matching occplan_train)
+occplan_add_module(eval DEPENDS occplan_scene occplan_matching occplan_train
+                   PRIVATE_DEPENDS nlohmann_json::nlohmann_json)
 occplan_add_module(collision DEPENDS occplan_scene PRIVATE_DEPENDS fcl)
 # The Predictor seam and the learned predictors behind it.
 occplan_add_module(predict DEPENDS occplan_model occplan_train

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -29,9 +30,56 @@ struct EvaluateFlags {
   int threads = 1;
   std::vector<std::string> womd;
   std::string split = "test";
+  std::string shard;  ///< "I/N", or empty for the whole evaluation.
   std::string out_dir;
   std::string command_line;
 };
+
+nlohmann::json ResultsJson(const eval::EvaluationResult& r, const EvaluateFlags& f);
+std::string ResultsCsv(const eval::EvaluationResult& r);
+std::string ResultsMarkdown(const eval::EvaluationResult& r, const EvaluateFlags& f);
+std::vector<std::string> WritePlots(const eval::EvaluationResult& r, double threshold,
+                                    const std::string& dir);
+
+/// "I/N" with 0 <= I < N as a shard; throws std::runtime_error naming the flag otherwise.
+eval::EvaluationShard ParseShard(const std::string& text) {
+  eval::EvaluationShard shard;
+  const std::size_t slash = text.find('/');
+  std::size_t end_index = 0, end_count = 0;
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument("no slash");
+    shard.index = std::stoi(text.substr(0, slash), &end_index);
+    shard.count = std::stoi(text.substr(slash + 1), &end_count);
+  } catch (const std::exception&) {
+    throw std::runtime_error("--shard '" + text + "' is not I/N (e.g. 0/4)");
+  }
+  if (end_index != slash || end_count != text.size() - slash - 1 || shard.count < 1 ||
+      shard.index < 0 || shard.index >= shard.count)
+    throw std::runtime_error("--shard '" + text + "' is not I/N with 0 <= I < N (e.g. 0/4)");
+  return shard;
+}
+
+std::string DataLabel(const std::vector<std::string>& womd) {
+  if (womd.empty()) return "generated";
+  std::string label;
+  for (const std::string& w : womd) label += (label.empty() ? "" : ",") + w;
+  return label;
+}
+
+/// The whole result's files (results.json, .csv, .md and the plots) in flags.out_dir.
+void WriteResults(const eval::EvaluationResult& result, const EvaluateFlags& flags) {
+  std::filesystem::create_directories(flags.out_dir);
+  const std::string dir = flags.out_dir + "/";
+  WriteFileAtomically(dir + "results.json", ResultsJson(result, flags).dump(1) + "\n");
+  WriteFileAtomically(dir + "results.csv", ResultsCsv(result));
+  const std::string md = ResultsMarkdown(result, flags);
+  WriteFileAtomically(dir + "results.md", md);
+  std::string plots;
+  for (const std::string& name : WritePlots(result, flags.threshold, dir))
+    plots += ", " + dir + name;
+  std::printf("%s\nwrote %sresults.md, %sresults.csv, %sresults.json%s\n", md.c_str(), dir.c_str(),
+              dir.c_str(), dir.c_str(), plots.c_str());
+}
 
 /// NaN (no agent counted) as JSON null.
 nlohmann::json Number(double v) {
@@ -212,6 +260,8 @@ int RunEvaluate(const EvaluateFlags& flags) {
     options.data.source = train::DataOptions::Source::kWomd;
     options.data.womd_files = flags.womd;
   }
+  options.data_label = DataLabel(flags.womd);
+  if (!flags.shard.empty()) options.shard = ParseShard(flags.shard);
   model::TuneAllocatorForModel();
   const bool tty = isatty(fileno(stderr)) != 0;
   const auto start = std::chrono::steady_clock::now();
@@ -228,19 +278,20 @@ int RunEvaluate(const EvaluateFlags& flags) {
                  (total - done) / std::max(1e-9, done / s), tty ? "" : "\n");
     std::fflush(stderr);
   };
+  if (!flags.shard.empty()) {
+    // One shard: its per-batch figures only; `occplan merge` makes the results.
+    const eval::PartialEvaluation partial = eval::EvaluatePartial(flags.models, options);
+    if (tty) std::fprintf(stderr, "\n");
+    std::filesystem::create_directories(flags.out_dir);
+    const std::string path = flags.out_dir + "/partial.json";
+    WriteFileAtomically(path, eval::PartialEvaluationToJson(partial));
+    std::printf("wrote %s (shard %d/%d: %zu batches); combine the shards with occplan merge\n",
+                path.c_str(), partial.shard.index, partial.shard.count, partial.batches.size());
+    return 0;
+  }
   const eval::EvaluationResult result = eval::Evaluate(flags.models, options);
   if (tty) std::fprintf(stderr, "\n");
-  std::filesystem::create_directories(flags.out_dir);
-  const std::string dir = flags.out_dir + "/";
-  WriteFileAtomically(dir + "results.json", ResultsJson(result, flags).dump(1) + "\n");
-  WriteFileAtomically(dir + "results.csv", ResultsCsv(result));
-  const std::string md = ResultsMarkdown(result, flags);
-  WriteFileAtomically(dir + "results.md", md);
-  std::string plots;
-  for (const std::string& name : WritePlots(result, flags.threshold, dir))
-    plots += ", " + dir + name;
-  std::printf("%s\nwrote %sresults.md, %sresults.csv, %sresults.json%s\n", md.c_str(), dir.c_str(),
-              dir.c_str(), dir.c_str(), plots.c_str());
+  WriteResults(result, flags);
   return 0;
 }
 
@@ -270,6 +321,9 @@ CLI::App* AddEvaluateCommand(CLI::App& app, std::function<int()>* handler) {
                   "between models or settings)")
       ->capture_default_str()
       ->check(CLI::IsMember({"test", "validation"}));
+  cmd->add_option("--shard", flags->shard,
+                  "Evaluate shard I of N only (batch k belongs to shard k mod N) and write "
+                  "DIR/partial.json for occplan merge");
   cmd->add_option("--out", flags->out_dir, "Output directory")->required();
   cmd->callback([flags, handler] {
     flags->command_line = "occplan evaluate";
@@ -280,8 +334,60 @@ CLI::App* AddEvaluateCommand(CLI::App& app, std::function<int()>* handler) {
                                        levels, flags->samples, flags->threshold, flags->threads);
     for (const std::string& w : flags->womd) flags->command_line += " --womd '" + w + "'";
     if (flags->split != "test") flags->command_line += " --split " + flags->split;
+    if (!flags->shard.empty()) flags->command_line += " --shard " + flags->shard;
     flags->command_line += " --out " + flags->out_dir;
     *handler = [flags] { return RunEvaluate(*flags); };
+  });
+  return cmd;
+}
+
+CLI::App* AddMergeCommand(CLI::App& app, std::function<int()>* handler) {
+  auto inputs = std::make_shared<std::vector<std::string>>();
+  auto out_dir = std::make_shared<std::string>();
+  CLI::App* cmd = app.add_subcommand(
+      "merge", "Combine the shards of an evaluation (occplan evaluate --shard I/N) into exactly "
+               "the results one run gives");
+  cmd->add_option("PARTS", *inputs, "Shard output directories (holding partial.json) or files")
+      ->required();
+  cmd->add_option("--out", *out_dir, "Output directory")->required();
+  cmd->callback([inputs, out_dir, handler] {
+    *handler = [inputs, out_dir] {
+      std::vector<eval::PartialEvaluation> parts;
+      std::string command = "occplan merge";
+      for (const std::string& input : *inputs) {
+        command += " " + input;
+        const std::string path =
+            std::filesystem::is_directory(input) ? input + "/partial.json" : input;
+        std::ifstream file(path, std::ios::binary);
+        if (!file) throw std::runtime_error(path + ": cannot be read");
+        std::stringstream text;
+        text << file.rdbuf();
+        try {
+          parts.push_back(eval::PartialEvaluationFromJson(text.str(), path));
+        } catch (const std::invalid_argument& e) {
+          throw std::runtime_error(e.what());
+        }
+      }
+      eval::EvaluationResult result;
+      try {
+        result = eval::MergeEvaluations(parts);
+      } catch (const std::invalid_argument& e) {
+        throw std::runtime_error(e.what());
+      }
+      EvaluateFlags flags;
+      flags.command_line = command + " --out " + *out_dir;
+      flags.out_dir = *out_dir;
+      flags.samples = parts.front().samples;
+      flags.threshold = parts.front().threshold;
+      flags.levels = parts.front().levels;
+      flags.split = parts.front().split;
+      if (parts.front().data_label != "generated") {
+        std::stringstream labels(parts.front().data_label);
+        for (std::string w; std::getline(labels, w, ',');) flags.womd.push_back(w);
+      }
+      WriteResults(result, flags);
+      return 0;
+    };
   });
   return cmd;
 }

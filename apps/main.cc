@@ -181,6 +181,7 @@ int Main(int argc, char** argv) {
   AddPredictCommand(app, &predict_handler);
   AddModelCommand(app, &predict_handler);
   AddEvaluateCommand(app, &predict_handler);
+  AddMergeCommand(app, &predict_handler);
   AddPlanCommand(app, &plan_handler);
   AddSimulateCommand(app, &simulate_handler);
   AddCompareCommand(app, &compare_handler);

@@ -80,6 +80,86 @@ TEST(EvaluatorTest, ResultsDoNotDependOnTheThreadCountAndModelsSeeTheSameSamples
   }
 }
 
+void ExpectAllSame(const LevelResult& a, const LevelResult& b) {
+  ExpectSame(a, b);
+  EXPECT_EQ(a.model, b.model);
+  EXPECT_EQ(a.level, b.level);
+  EXPECT_EQ(a.samples, b.samples);
+  EXPECT_EQ(a.hidden_agents, b.hidden_agents);
+  EXPECT_EQ(a.confusion_2m.tp, b.confusion_2m.tp);
+  EXPECT_EQ(a.confusion_2m.fp, b.confusion_2m.fp);
+  EXPECT_EQ(a.ade_observed_sum, b.ade_observed_sum);
+  EXPECT_EQ(a.fde_occluded_sum, b.fde_occluded_sum);
+  EXPECT_EQ(a.ade_occluded_count, b.ade_occluded_count);
+  EXPECT_EQ(a.fde_occluded_count, b.fde_occluded_count);
+  EXPECT_EQ(a.fde_observed_count, b.fde_observed_count);
+}
+
+TEST(EvaluatorTest, ShardsMergeIntoExactlyTheWholeRun) {
+  const std::string dir = testing::TempDir();
+  const std::vector<std::string> models = {FreshCheckpoint("matchinformer-small", dir),
+                                           FreshCheckpoint("sceneinformer-small", dir)};
+  EvaluationOptions options = Small();  // 10 samples in batches of 4: batches 0, 1, 2
+  const EvaluationResult whole = Evaluate(models, options);
+  std::vector<PartialEvaluation> parts;
+  for (int i : {2, 0, 1}) {  // in any order, through JSON
+    options.shard = {i, 3};
+    options.threads = i + 1;
+    const PartialEvaluation part = EvaluatePartial(models, options);
+    EXPECT_EQ(part.batches.size(), 2u * 2u * 1u);  // models × levels × its one batch
+    parts.push_back(PartialEvaluationFromJson(PartialEvaluationToJson(part), "part.json"));
+  }
+  const EvaluationResult merged = MergeEvaluations(parts);
+  ASSERT_EQ(merged.rows.size(), whole.rows.size());
+  for (std::size_t r = 0; r < whole.rows.size(); ++r) ExpectAllSame(merged.rows[r], whole.rows[r]);
+  EXPECT_EQ(merged.models[1].parameters, whole.models[1].parameters);
+
+  // Two shards of another split: 10 samples, batches {0, 2} and {1}.
+  options.shard = {0, 2};
+  const PartialEvaluation even = EvaluatePartial(models, options);
+  options.shard = {1, 2};
+  const PartialEvaluation odd = EvaluatePartial(models, options);
+  const EvaluationResult two = MergeEvaluations({odd, even});
+  for (std::size_t r = 0; r < whole.rows.size(); ++r) ExpectAllSame(two.rows[r], whole.rows[r]);
+
+  // What merge refuses, naming it.
+  auto refused = [](const std::vector<PartialEvaluation>& p, const std::string& fragment) {
+    try {
+      MergeEvaluations(p);
+      ADD_FAILURE() << "merged: " << fragment;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_THAT(e.what(), HasSubstr(fragment));
+    }
+  };
+  refused({even}, "shard 1/2 is missing");
+  refused({even, even, odd}, "given twice");
+  PartialEvaluation other = odd;
+  other.samples = 12;
+  refused({even, other}, "12 samples per level");
+  other = odd;
+  other.split = "validation";
+  refused({even, other}, "validation split");
+  other = odd;
+  other.batches.pop_back();
+  refused({even, other}, "is missing");
+  other = odd;
+  other.batches.push_back(other.batches.front());
+  refused({even, other}, "duplicated");
+  refused({parts[0], parts[1], parts[2], even}, "is not one of 3 shards");
+  EXPECT_THROW(Evaluate(models, options), std::invalid_argument);  // a shard count of 2
+  options.shard = {2, 2};
+  EXPECT_THROW(EvaluatePartial(models, options), std::invalid_argument);
+  // Malformed partial files name the file and the field.
+  try {
+    PartialEvaluationFromJson(R"({"kind": "occplan partial evaluation", "models": []})", "p.json");
+    ADD_FAILURE();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("p.json: .models"));
+  }
+  EXPECT_THROW(PartialEvaluationFromJson("{}", "p.json"), std::invalid_argument);
+  EXPECT_THROW(PartialEvaluationFromJson("not json", "p.json"), std::invalid_argument);
+}
+
 TEST(EvaluatorTest, BadOptionsAreClearErrors) {
   const std::string dir = testing::TempDir();
   EvaluationOptions options = Small();
@@ -100,6 +180,48 @@ TEST(EvaluatorTest, BadOptionsAreClearErrors) {
   } catch (const std::runtime_error& e) {
     EXPECT_THAT(e.what(), HasSubstr("missing.pt"));
   }
+}
+
+TEST(EvaluateCliTest, ShardsAndMergeWriteTheWholeRunsRows) {
+  const std::string dir = testing::TempDir() + "/shards";
+  const std::string model = FreshCheckpoint("matchinformer-small", testing::TempDir());
+  const std::vector<std::string> common = {"evaluate", "--model", model, "--levels", "0.5,1",
+                                           "--samples", "20"};
+  auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = common;
+    args.insert(args.end(), extra.begin(), extra.end());
+    return testing::RunCli(args);
+  };
+  auto r = with({"--out", dir + "/whole"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* shard : {"0/2", "1/2"}) {
+    r = with({"--shard", shard, "--out", dir + "/s" + std::string(1, shard[0])});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir + "/s" + std::string(1, shard[0]) + "/results.json"));
+  }
+  r = testing::RunCli({"merge", dir + "/s1", dir + "/s0/partial.json", "--out", dir + "/merged"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto whole = nlohmann::json::parse(testing::ReadFile(dir + "/whole/results.json"));
+  const auto merged = nlohmann::json::parse(testing::ReadFile(dir + "/merged/results.json"));
+  EXPECT_EQ(merged["rows"], whole["rows"]);
+  EXPECT_EQ(merged["models"], whole["models"]);
+  EXPECT_EQ(merged["split"], whole["split"]);
+
+  // One shard alone, a bad --shard, a file that is no partial: one-line errors, no results.
+  r = testing::RunCli({"merge", dir + "/s0", "--out", dir + "/half"});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.err, HasSubstr("shard 1/2 is missing"));
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/half/results.json"));
+  for (const char* bad : {"2/2", "1", "a/b", "1/0", "0/2x"}) {
+    r = with({"--shard", bad, "--out", dir + "/bad"});
+    EXPECT_NE(r.exit_code, 0) << bad;
+    EXPECT_THAT(r.err, HasSubstr("--shard")) << bad;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir + "/bad"));
+  r = testing::RunCli({"merge", dir + "/whole/results.json", "--out", dir + "/m2"});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.err, HasSubstr("not an occplan partial evaluation"));
 }
 
 TEST(EvaluateCliTest, WritesTheDocumentedFilesAndRefusesBadLevels) {

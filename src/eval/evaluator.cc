@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <limits>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
 #include <thread>
@@ -167,12 +168,30 @@ double LevelResult::MinFdeObserved() const {
   return Mean(fde_observed_sum, fde_observed_count);
 }
 
-EvaluationResult Evaluate(const std::vector<std::string>& checkpoints,
-                          const EvaluationOptions& options) {
+namespace {
+
+LevelResult BlankRow(const std::vector<double>& tolerances_m) {
+  LevelResult blank;
+  blank.tolerances_m = tolerances_m;
+  blank.confusion.assign(tolerances_m.size(), Confusion{});
+  return blank;
+}
+
+int BatchesPerLevel(int samples, int batch_size) { return (samples + batch_size - 1) / batch_size; }
+
+}  // namespace
+
+PartialEvaluation EvaluatePartial(const std::vector<std::string>& checkpoints,
+                                  const EvaluationOptions& options) {
   Validate(options);
   if (checkpoints.empty()) throw std::invalid_argument("evaluate: no model given");
+  if (options.shard.count < 1 || options.shard.index < 0 ||
+      options.shard.index >= options.shard.count)
+    throw std::invalid_argument("evaluate: shard " + std::to_string(options.shard.index) + "/" +
+                                std::to_string(options.shard.count) +
+                                " is not I/N with 0 <= I < N");
   std::vector<train::InferenceModel> models;
-  EvaluationResult result;
+  PartialEvaluation partial;
   for (const std::string& file : checkpoints) {
     models.push_back(train::LoadModelForInference(file));
     EvaluatedModel m;
@@ -181,47 +200,60 @@ EvaluationResult Evaluate(const std::vector<std::string>& checkpoints,
     m.variant = model::VariantName(models.back().config.variant);
     m.parameters = model::CountParameters(*models.back().network);
     m.trained_steps = models.back().step;
-    result.models.push_back(m);
+    partial.models.push_back(m);
   }
+  partial.levels = options.levels;
+  partial.samples = options.samples;
+  partial.tolerances_m = options.tolerances_m;
+  partial.threshold = options.threshold;
+  partial.batch_size = options.batch_size;
+  partial.split = train::SplitName(options.split);
+  partial.data_label = options.data_label;
+  partial.shard = options.shard;
   // Each worker runs LibTorch on its own thread; the intra-op pool stays at one thread so that
   // every batch computes the same way whatever the worker count.
   model::SetComputeThreads(1);
 
   const std::size_t num_models = models.size();
-  const std::int64_t total = static_cast<std::int64_t>(options.levels.size()) * options.samples *
+  const int batches = BatchesPerLevel(options.samples, options.batch_size);
+  std::vector<int> mine;  // this shard's batches
+  for (int k = options.shard.index; k < batches; k += options.shard.count) mine.push_back(k);
+  std::int64_t shard_samples = 0;
+  for (int k : mine) shard_samples += std::min(options.batch_size, options.samples - k * options.batch_size);
+  const std::int64_t total = static_cast<std::int64_t>(options.levels.size()) * shard_samples *
                              static_cast<std::int64_t>(num_models);
-  const int batches = (options.samples + options.batch_size - 1) / options.batch_size;
-  LevelResult blank;
-  blank.tolerances_m = options.tolerances_m;
-  blank.confusion.assign(options.tolerances_m.size(), Confusion{});
-  std::vector<std::vector<LevelResult>> rows(num_models);  // [model][level]
+  const LevelResult blank = BlankRow(options.tolerances_m);
+  // [model][level][index into mine]
+  std::vector<std::vector<std::vector<LevelResult>>> figures(
+      num_models, std::vector<std::vector<LevelResult>>(options.levels.size()));
   std::int64_t done = 0;
   std::mutex progress_mutex;
-  for (double level : options.levels) {
+  for (std::size_t li = 0; li < options.levels.size(); ++li) {
     train::DataOptions data = options.data;
-    data.occlusion_levels = {level};
+    data.occlusion_levels = {options.levels[li]};
     const train::SampleSource source(options.split, data);
     // [model][batch]: each batch is made once and scored by every model.
     std::vector<std::vector<LevelResult>> per_batch(
-        num_models, std::vector<LevelResult>(static_cast<std::size_t>(batches), blank));
+        num_models, std::vector<LevelResult>(mine.size(), blank));
     std::atomic<int> next{0};
+    const int count = static_cast<int>(mine.size());
     std::exception_ptr failure;
     std::mutex failure_mutex;
     const auto work = [&] {
-      for (int k = next++; k < batches; k = next++) {
+      for (int i = next++; i < count; i = next++) {
         try {
-          const int first = k * options.batch_size;
+          const int first = mine[i] * options.batch_size;
           const int size = std::min(options.batch_size, options.samples - first);
           const train::Batch batch = train::MakeBatch(source, first, size, 1);
           for (std::size_t mi = 0; mi < num_models; ++mi)
-            ScoreBatch(models[mi], batch, options, &per_batch[mi][k]);
+            ScoreBatch(models[mi], batch, options, &per_batch[mi][i]);
           const std::lock_guard<std::mutex> lock(progress_mutex);
           done += static_cast<std::int64_t>(size) * static_cast<std::int64_t>(num_models);
           if (options.progress) options.progress(done, total);
         } catch (...) {
           const std::lock_guard<std::mutex> lock(failure_mutex);
           if (!failure) failure = std::current_exception();
-          next = batches;
+          next = count;
         }
       }
     };
@@ -230,18 +262,272 @@ EvaluationResult Evaluate(const std::vector<std::string>& checkpoints,
     work();
     for (std::thread& w : workers) w.join();
     if (failure) std::rethrow_exception(failure);
-    for (std::size_t mi = 0; mi < num_models; ++mi) {
-      LevelResult row = blank;
-      row.model = result.models[mi].name;
-      row.level = level;
-      row.samples = options.samples;
-      for (const LevelResult& part : per_batch[mi]) Add(&row, part);  // batch order: deterministic
-      rows[mi].push_back(std::move(row));
-    }
+    for (std::size_t mi = 0; mi < num_models; ++mi) figures[mi][li] = std::move(per_batch[mi]);
   }
-  for (std::vector<LevelResult>& of_model : rows)  // model-major, as documented
-    for (LevelResult& row : of_model) result.rows.push_back(std::move(row));
+  for (std::size_t mi = 0; mi < num_models; ++mi)
+    for (std::size_t li = 0; li < options.levels.size(); ++li)
+      for (std::size_t i = 0; i < mine.size(); ++i)
+        partial.batches.push_back({static_cast<int>(mi), static_cast<int>(li), mine[i],
+                                   std::move(figures[mi][li][i])});
+  return partial;
+}
+
+EvaluationResult Evaluate(const std::vector<std::string>& checkpoints,
+                          const EvaluationOptions& options) {
+  if (options.shard.count != 1)
+    throw std::invalid_argument("evaluate: shard count " + std::to_string(options.shard.count) +
+                                ": Evaluate computes the whole; use EvaluatePartial for a shard");
+  return MergeEvaluations({EvaluatePartial(checkpoints, options)});
+}
+
+EvaluationResult MergeEvaluations(const std::vector<PartialEvaluation>& parts) {
+  if (parts.empty()) throw std::invalid_argument("merge: no partial evaluation given");
+  const PartialEvaluation& first = parts.front();
+  const int count = first.shard.count;
+  std::vector<int> seen(static_cast<std::size_t>(std::max(count, 0)), 0);
+  for (std::size_t p = 0; p < parts.size(); ++p) {
+    const PartialEvaluation& part = parts[p];
+    const std::string which = "merge: part " + std::to_string(p + 1) + " (shard " +
+                              std::to_string(part.shard.index) + "/" +
+                              std::to_string(part.shard.count) + ")";
+    auto same_models = [&] {
+      if (part.models.size() != first.models.size()) return false;
+      for (std::size_t i = 0; i < part.models.size(); ++i) {
+        const EvaluatedModel &a = part.models[i], &b = first.models[i];
+        if (a.name != b.name || a.file != b.file || a.variant != b.variant ||
+            a.parameters != b.parameters || a.trained_steps != b.trained_steps)
+          return false;
+      }
+      return true;
+    };
+    if (!same_models()) throw std::invalid_argument(which + " evaluated other models");
+    if (part.levels != first.levels) throw std::invalid_argument(which + " has other levels");
+    if (part.samples != first.samples)
+      throw std::invalid_argument(which + " has " + std::to_string(part.samples) +
+                                  " samples per level, the first part " +
+                                  std::to_string(first.samples));
+    if (part.tolerances_m != first.tolerances_m)
+      throw std::invalid_argument(which + " has other tolerances");
+    if (part.threshold != first.threshold)
+      throw std::invalid_argument(which + " has another threshold");
+    if (part.batch_size != first.batch_size)
+      throw std::invalid_argument(which + " has another batch size");
+    if (part.split != first.split)
+      throw std::invalid_argument(which + " is of the " + part.split + " split, the first part of the " + first.split);
+    if (part.data_label != first.data_label)
+      throw std::invalid_argument(which + " evaluated other data (" + part.data_label + ")");
+    if (part.shard.count != count || part.shard.index < 0 || part.shard.index >= count)
+      throw std::invalid_argument(which + " is not one of " + std::to_string(count) + " shards");
+    if (seen[part.shard.index]++)
+      throw std::invalid_argument(which + " is given twice");
+  }
+  for (int i = 0; i < count; ++i)
+    if (!seen[i])
+      throw std::invalid_argument("merge: shard " + std::to_string(i) + "/" +
+                                  std::to_string(count) + " is missing");
+
+  const std::size_t num_models = first.models.size(), num_levels = first.levels.size();
+  const int batches = BatchesPerLevel(first.samples, first.batch_size);
+  // [model][level][batch]
+  std::vector<std::vector<std::vector<const LevelResult*>>> at(
+      num_models, std::vector<std::vector<const LevelResult*>>(
+                      num_levels, std::vector<const LevelResult*>(batches, nullptr)));
+  for (const PartialEvaluation& part : parts)
+    for (const BatchFigures& b : part.batches) {
+      if (b.model < 0 || b.model >= static_cast<int>(num_models) || b.level < 0 ||
+          b.level >= static_cast<int>(num_levels) || b.batch < 0 || b.batch >= batches ||
+          b.batch % count != part.shard.index)
+        throw std::invalid_argument("merge: shard " + std::to_string(part.shard.index) +
+                                    " holds a batch outside its part (model " +
+                                    std::to_string(b.model) + ", level " +
+                                    std::to_string(b.level) + ", batch " +
+                                    std::to_string(b.batch) + ")");
+      if (b.figures.confusion.size() != first.tolerances_m.size())
+        throw std::invalid_argument("merge: batch " + std::to_string(b.batch) +
+                                    " has the wrong number of confusion matrices");
+      const LevelResult*& slot = at[b.model][b.level][b.batch];
+      if (slot) throw std::invalid_argument("merge: batch " + std::to_string(b.batch) + " is duplicated");
+      slot = &b.figures;
+    }
+  EvaluationResult result;
+  result.models = first.models;
+  const LevelResult blank = BlankRow(first.tolerances_m);
+  for (std::size_t mi = 0; mi < num_models; ++mi)  // model-major, as documented
+    for (std::size_t li = 0; li < num_levels; ++li) {
+      LevelResult row = blank;
+      row.model = first.models[mi].name;
+      row.level = first.levels[li];
+      row.samples = first.samples;
+      for (int k = 0; k < batches; ++k) {
+        if (!at[mi][li][k])
+          throw std::invalid_argument("merge: batch " + std::to_string(k) + " of model " +
+                                      first.models[mi].name + " at level " +
+                                      std::to_string(first.levels[li]) + " is missing");
+        Add(&row, *at[mi][li][k]);  // batch order: the same sums as one run
+      }
+      result.rows.push_back(std::move(row));
+    }
   return result;
+}
+
+// ---------------------------------------------------------------- JSON
+
+namespace {
+
+using Json = nlohmann::json;
+
+Json ConfusionJson(const Confusion& c) { return Json::array({c.tp, c.fp, c.fn, c.tn}); }
+
+[[noreturn]] void Bad(const std::string& source, const std::string& what) {
+  throw std::invalid_argument(source + ": " + what);
+}
+
+const Json& Field(const Json& j, const char* key, const std::string& source,
+                  const std::string& path) {
+  if (!j.is_object() || !j.contains(key)) Bad(source, path + "." + key + " is missing");
+  return j.at(key);
+}
+
+template <typename T>
+T Get(const Json& j, const char* key, const std::string& source, const std::string& path) {
+  const Json& v = Field(j, key, source, path);
+  try {
+    return v.get<T>();
+  } catch (const std::exception&) {
+    Bad(source, path + "." + key + " has the wrong type");
+  }
+}
+
+Confusion ConfusionFrom(const Json& j, const std::string& source, const std::string& path) {
+  if (!j.is_array() || j.size() != 4) Bad(source, path + " is not [tp, fp, fn, tn]");
+  Confusion c;
+  try {
+    c.tp = j[0].get<std::int64_t>();
+    c.fp = j[1].get<std::int64_t>();
+    c.fn = j[2].get<std::int64_t>();
+    c.tn = j[3].get<std::int64_t>();
+  } catch (const std::exception&) {
+    Bad(source, path + " holds a non-integer");
+  }
+  return c;
+}
+
+}  // namespace
+
+std::string PartialEvaluationToJson(const PartialEvaluation& p) {
+  Json j;
+  j["kind"] = "occplan partial evaluation";
+  j["models"] = Json::array();
+  for (const EvaluatedModel& m : p.models)
+    j["models"].push_back({{"name", m.name},
+                           {"file", m.file},
+                           {"variant", m.variant},
+                           {"parameters", m.parameters},
+                           {"trained_steps", m.trained_steps}});
+  j["levels"] = p.levels;
+  j["samples"] = p.samples;
+  j["tolerances_m"] = p.tolerances_m;
+  j["threshold"] = p.threshold;
+  j["batch_size"] = p.batch_size;
+  j["split"] = p.split;
+  j["data"] = p.data_label;
+  j["shard"] = {{"index", p.shard.index}, {"count", p.shard.count}};
+  j["batches"] = Json::array();
+  for (const BatchFigures& b : p.batches) {
+    const LevelResult& f = b.figures;
+    Json confusion = Json::array();
+    for (const Confusion& c : f.confusion) confusion.push_back(ConfusionJson(c));
+    j["batches"].push_back(
+        {{"model", b.model},
+         {"level", b.level},
+         {"batch", b.batch},
+         {"confusion", confusion},
+         {"confusion_2m", ConfusionJson(f.confusion_2m)},
+         {"positives", f.positives},
+         {"hidden_agents", f.hidden_agents},
+         {"duplicates", f.duplicates},
+         {"ade_sums", {f.ade_occluded_sum, f.ade_observed_sum}},
+         {"fde_sums", {f.fde_occluded_sum, f.fde_observed_sum}},
+         {"ade_counts", {f.ade_occluded_count, f.ade_observed_count}},
+         {"fde_counts", {f.fde_occluded_count, f.fde_observed_count}}});
+  }
+  return j.dump() + "\n";
+}
+
+PartialEvaluation PartialEvaluationFromJson(const std::string& text, const std::string& source) {
+  Json j;
+  try {
+    j = Json::parse(text);
+  } catch (const std::exception& e) {
+    Bad(source, std::string("not JSON (") + e.what() + ")");
+  }
+  if (!j.is_object() || j.value("kind", std::string()) != "occplan partial evaluation")
+    Bad(source, "not an occplan partial evaluation (kind is missing or other)");
+  PartialEvaluation p;
+  const Json& models = Field(j, "models", source, "");
+  if (!models.is_array() || models.empty()) Bad(source, ".models is not a non-empty array");
+  for (std::size_t i = 0; i < models.size(); ++i) {
+    const std::string path = ".models[" + std::to_string(i) + "]";
+    EvaluatedModel m;
+    m.name = Get<std::string>(models[i], "name", source, path);
+    m.file = Get<std::string>(models[i], "file", source, path);
+    m.variant = Get<std::string>(models[i], "variant", source, path);
+    m.parameters = Get<std::int64_t>(models[i], "parameters", source, path);
+    m.trained_steps = Get<std::int64_t>(models[i], "trained_steps", source, path);
+    p.models.push_back(m);
+  }
+  p.levels = Get<std::vector<double>>(j, "levels", source, "");
+  p.samples = Get<int>(j, "samples", source, "");
+  p.tolerances_m = Get<std::vector<double>>(j, "tolerances_m", source, "");
+  p.threshold = Get<double>(j, "threshold", source, "");
+  p.batch_size = Get<int>(j, "batch_size", source, "");
+  if (p.samples < 1 || p.batch_size < 1 || p.levels.empty())
+    Bad(source, "samples, batch_size and levels must be positive / non-empty");
+  p.split = Get<std::string>(j, "split", source, "");
+  p.data_label = Get<std::string>(j, "data", source, "");
+  const Json& shard = Field(j, "shard", source, "");
+  p.shard.index = Get<int>(shard, "index", source, ".shard");
+  p.shard.count = Get<int>(shard, "count", source, ".shard");
+  if (p.shard.count < 1 || p.shard.index < 0 || p.shard.index >= p.shard.count)
+    Bad(source, ".shard is not I/N with 0 <= I < N");
+  const Json& batches = Field(j, "batches", source, "");
+  if (!batches.is_array()) Bad(source, ".batches is not an array");
+  for (std::size_t i = 0; i < batches.size(); ++i) {
+    const Json& b = batches[i];
+    const std::string path = ".batches[" + std::to_string(i) + "]";
+    BatchFigures f;
+    f.model = Get<int>(b, "model", source, path);
+    f.level = Get<int>(b, "level", source, path);
+    f.batch = Get<int>(b, "batch", source, path);
+    f.figures = BlankRow(p.tolerances_m);
+    const Json& confusion = Field(b, "confusion", source, path);
+    if (!confusion.is_array() || confusion.size() != p.tolerances_m.size())
+      Bad(source, path + ".confusion does not hold one matrix per tolerance");
+    for (std::size_t k = 0; k < confusion.size(); ++k)
+      f.figures.confusion[k] =
+          ConfusionFrom(confusion[k], source, path + ".confusion[" + std::to_string(k) + "]");
+    f.figures.confusion_2m = ConfusionFrom(Field(b, "confusion_2m", source, path), source,
+                                           path + ".confusion_2m");
+    f.figures.positives = Get<std::int64_t>(b, "positives", source, path);
+    f.figures.hidden_agents = Get<std::int64_t>(b, "hidden_agents", source, path);
+    f.figures.duplicates = Get<std::int64_t>(b, "duplicates", source, path);
+    const auto ade = Get<std::vector<double>>(b, "ade_sums", source, path);
+    const auto fde = Get<std::vector<double>>(b, "fde_sums", source, path);
+    const auto ade_n = Get<std::vector<std::int64_t>>(b, "ade_counts", source, path);
+    const auto fde_n = Get<std::vector<std::int64_t>>(b, "fde_counts", source, path);
+    if (ade.size() != 2 || fde.size() != 2 || ade_n.size() != 2 || fde_n.size() != 2)
+      Bad(source, path + ": ade/fde sums and counts must be [occluded, observed]");
+    f.figures.ade_occluded_sum = ade[0];
+    f.figures.ade_observed_sum = ade[1];
+    f.figures.fde_occluded_sum = fde[0];
+    f.figures.fde_observed_sum = fde[1];
+    f.figures.ade_occluded_count = ade_n[0];
+    f.figures.ade_observed_count = ade_n[1];
+    f.figures.fde_occluded_count = fde_n[0];
+    f.figures.fde_observed_count = fde_n[1];
+    p.batches.push_back(std::move(f));
+  }
+  return p;
 }
 
 }  // namespace occplan::eval

@@ -12,6 +12,13 @@
 
 namespace occplan::eval {
 
+/// Which part of an evaluation a run computes: batch k of every level belongs to shard
+/// k mod count (round robin, so shards get about equal work).
+struct EvaluationShard {
+  int index = 0;  ///< In [0, count).
+  int count = 1;  ///< >= 1; 1: the whole evaluation.
+};
+
 /// What to evaluate on.
 struct EvaluationOptions {
   /// Occlusion levels, each in [0, 1]; every model sees samples 0 … samples − 1 of the split at
@@ -30,6 +37,11 @@ struct EvaluationOptions {
   train::DataOptions data;
   /// Called after each finished batch with (samples done, samples in all), from one thread.
   std::function<void(std::int64_t, std::int64_t)> progress;
+  /// The part this run computes (EvaluatePartial; Evaluate needs the whole, count 1).
+  EvaluationShard shard;
+  /// Names the data in partial results so that MergeEvaluations refuses shards of different
+  /// data ("generated", or the WOMD files); informative only.
+  std::string data_label = "generated";
 };
 
 /// A model that was evaluated.
@@ -72,9 +84,51 @@ struct EvaluationResult {
 };
 
 /// Loads every checkpoint and evaluates it (see EvaluationOptions). Throws std::invalid_argument
-/// for bad options (naming the field and value) and std::runtime_error naming the file for a
-/// checkpoint that does not load.
+/// for bad options (naming the field and value; a shard count other than 1 included) and
+/// std::runtime_error naming the file for a checkpoint that does not load. The same as
+/// MergeEvaluations of every shard's EvaluatePartial, bit for bit.
 EvaluationResult Evaluate(const std::vector<std::string>& checkpoints,
                           const EvaluationOptions& options);
+
+/// The figures of one batch of samples for one model at one level.
+struct BatchFigures {
+  int model = 0;  ///< Index into PartialEvaluation::models.
+  int level = 0;  ///< Index into PartialEvaluation::levels.
+  int batch = 0;  ///< Samples batch·batch_size … (batch + 1)·batch_size − 1 of the level.
+  LevelResult figures;  ///< Summed over the batch's samples (model, level, samples unset).
+};
+
+/// One shard's part of an evaluation: everything MergeEvaluations needs to give exactly the
+/// result of the whole run (the figures are kept per batch and summed in batch order).
+struct PartialEvaluation {
+  std::vector<EvaluatedModel> models;
+  std::vector<double> levels;
+  int samples = 0;
+  std::vector<double> tolerances_m;
+  double threshold = 0.5;
+  int batch_size = 8;
+  std::string split;  ///< "test" or "validation".
+  std::string data_label;
+  EvaluationShard shard;
+  std::vector<BatchFigures> batches;  ///< This shard's batches, model-major, level, batch.
+};
+
+/// Evaluates the batches of options.shard only (see EvaluationShard); throws as Evaluate.
+PartialEvaluation EvaluatePartial(const std::vector<std::string>& checkpoints,
+                                  const EvaluationOptions& options);
+
+/// Combines every shard of one evaluation into its result: the same as the whole run's, bit for
+/// bit. Throws std::invalid_argument naming what is wrong when the parts disagree (models,
+/// levels, samples, tolerances, threshold, batch size, split, data, shard count), a shard is
+/// missing or given twice, or a batch is missing or duplicated.
+EvaluationResult MergeEvaluations(const std::vector<PartialEvaluation>& parts);
+
+/// A partial evaluation as one JSON object ({"kind": "occplan partial evaluation", ...}; every
+/// double written so that it reads back exactly).
+std::string PartialEvaluationToJson(const PartialEvaluation& partial);
+
+/// Reads PartialEvaluationToJson's output; throws std::invalid_argument "<source>: <what>" for
+/// anything else.
+PartialEvaluation PartialEvaluationFromJson(const std::string& text, const std::string& source);
 
 }  // namespace occplan::eval
