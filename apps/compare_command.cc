@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "cli_common.h"
+#include "occplan/model/informer.h"
 #include "occplan/planners/planner_config.h"
 #include "occplan/render/chart.h"
 #include "occplan/scenario/generator.h"
@@ -200,6 +201,9 @@ int RunCompare(const CompareFlags& flags, const std::string& command_line) {
   };
   sim::ComparisonResult result;
   try {
+    // One LibTorch thread per worker: the learned predictors' sums, and so the episodes, are
+    // then the same on any machine (docs/simulation.md).
+    model::SetComputeThreads(1);
     result = sim::Compare(scenes, options);
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(e.what());

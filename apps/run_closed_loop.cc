@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "occplan/model/informer.h"
 #include "occplan/predict/hypothesis_predictor.h"
 #include "occplan/scene/atomic_file.h"
 #include "occplan/sim/closed_loop.h"
@@ -54,6 +55,7 @@ void CheckRunClosedLoopFlags(const RunClosedLoopFlags& flags) {
 std::vector<std::string> RunClosedLoop(const Scene& scene, const RunClosedLoopFlags& flags,
                                        const std::string& out_dir) {
   CheckRunClosedLoopFlags(flags);
+  model::SetComputeThreads(1);  // as `occplan simulate`: the same episodes on any machine
   std::vector<std::string> written;
   std::string table =
       "| predictor | outcome | progress [m] | min distance [m] | hypotheses (hidden) | "

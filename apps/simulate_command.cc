@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "cli_common.h"
+#include "occplan/model/informer.h"
 #include "occplan/planners/planner_config.h"
 #include "occplan/scenario/io.h"
 #include "occplan/scene/atomic_file.h"
@@ -99,6 +100,9 @@ int RunSimulate(const SimulateFlags& flags) {
   options.keep_cycles = !flags.frames_dir.empty();
 
   const Scene scene = LoadSceneInput(flags.input, flags.input_flags.options);
+  // Deterministic episodes must not depend on the machine's core count: a learned predictor's
+  // floating-point sums depend on LibTorch's thread count (docs/simulation.md).
+  model::SetComputeThreads(1);
   try {
     sim::ValidateSimulationOptions(options, scene);
   } catch (const std::invalid_argument& e) {

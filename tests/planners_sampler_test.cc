@@ -276,6 +276,24 @@ TEST(SamplerTest, UnavoidableCollisionIsATimeoutWhenTheDeadlineEnds) {
   ExpectWholeHorizon(result, options);
 }
 
+TEST(SamplerTest, ADeadlineOverBeforeTheFirstSolveBrakesFromTheStart) {
+  // 1 ns: OMPL's set-up alone takes longer, so RRT never runs and its tree stays empty (this
+  // crashed once, under load, with a 5 ms deadline).
+  const CollisionWorld world(Road());
+  SamplerOptions options;
+  options.reference_speed_mps = kSpeed;
+  options.deadline_ms = 1e-6;
+  const SamplerResult result = SampleTrajectory(Start(), kRoute, world, options);
+  EXPECT_EQ(result.iterations, 0);
+  EXPECT_EQ(result.solutions, 0);
+  EXPECT_EQ(result.status, SamplerStatus::kApproximateSolution) << SamplerStatusName(result.status);
+  ExpectWholeHorizon(result, options);
+  EXPECT_LT(result.trajectory.controls.front().acceleration_mps2, 0.0);  // braking
+  const CollisionWorld wall(UnavoidableWall());
+  const SamplerResult blocked = SampleTrajectory(Start(), kRoute, wall, options);
+  EXPECT_EQ(blocked.status, SamplerStatus::kTimeout) << SamplerStatusName(blocked.status);
+}
+
 TEST(SamplerTest, SameSeedAndBudgetGiveTheSameResult) {
   const CollisionWorld world(Join(Road(), CrossingAgent(0.1)));
   SamplerOptions options = BudgetOptions(/*iterations=*/1500);

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "occplan/model/informer.h"
 #include "occplan/scenario/io.h"
 #include "occplan/scenario/layout.h"
 #include "occplan/sim/closed_loop.h"
@@ -61,6 +62,7 @@ class ScenarioSuiteTest : public ::testing::TestWithParam<Episode> {};
 
 TEST_P(ScenarioSuiteTest, MeetsItsExpectations) {
   const Episode& e = GetParam();
+  model::SetComputeThreads(1);  // as occplan simulate and compare: the same on any machine
   const ScenarioSpec spec = LoadScenarioSpecYaml(std::string(OCCPLAN_SOURCE_DIR) + "/scenarios/" +
                                                  e.scenario + ".yaml");
   ASSERT_TRUE(spec.expectations) << e.scenario << " declares no expectations";

@@ -786,6 +786,13 @@ SamplerResult SampleTrajectory(const EgoState& start, const std::vector<Vec2>& r
   // at the horizon; else the deepest branch (latest, ties by objective).
   const std::vector<TreeNode> tree = planner.Tree();
   result.tree_states = static_cast<int>(tree.size());
+  // RRT puts the start into its tree in solve(): when the deadline had passed before the first
+  // solve (set-up under heavy load can take longer than a short deadline), the tree is empty and
+  // the answer is braking from the start.
+  if (tree.empty()) {
+    result.solutions = 0;
+    return finish({}, SamplerStatus::kApproximateSolution);
+  }
   const double inf = std::numeric_limits<double>::infinity();
   int best = -1, best_horizon = -1, deepest = 0;
   double best_objective = -inf, best_horizon_objective = -inf, deepest_objective = -inf;
