@@ -87,6 +87,12 @@ occplan_add_module(model DEPENDS occplan_scene occplan_perception ${TORCH_LIBRAR
                    PRIVATE_DEPENDS yaml-cpp)
 occplan_add_module(train DEPENDS occplan_model occplan_matching occplan_scenario occplan_womd
                    PRIVATE_DEPENDS yaml-cpp)
+# Data-parallel training (src/train/distributed.cc) uses LibTorch's c10d ProcessGroupGloo, whose
+# header is compiled only with USE_C10D_GLOO and needs Gloo's headers (libgloo-dev). Private:
+# occplan's public headers never include c10d, so nothing else (an installed occplan's users
+# included) needs the definition; the symbols are in LibTorch's own libtorch_cpu.
+target_compile_definitions(occplan_train PRIVATE USE_C10D_GLOO)
+target_include_directories(occplan_train PRIVATE ${OCCPLAN_GLOO_INCLUDE_DIR})
 # The paper's metrics, and the evaluator that runs trained models over test samples.
 occplan_add_module(eval DEPENDS occplan_scene occplan_matching occplan_train)
 occplan_add_module(collision DEPENDS occplan_scene PRIVATE_DEPENDS fcl)

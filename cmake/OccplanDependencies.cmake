@@ -73,6 +73,12 @@ if(NOT Torch_FOUND)
   occplan_missing("LibTorch (find_package(Torch); or set Torch_DIR to another LibTorch)"
                   "libtorch-dev libopenblas0-pthread")
 endif()
+# Data-parallel training compiles against LibTorch's c10d ProcessGroupGloo, whose header includes
+# Gloo's (a LibTorch from elsewhere may carry its own copy among its include directories).
+find_path(OCCPLAN_GLOO_INCLUDE_DIR gloo/config.h HINTS ${TORCH_INCLUDE_DIRS})
+if(NOT OCCPLAN_GLOO_INCLUDE_DIR)
+  occplan_missing("Gloo's headers (gloo/config.h, for LibTorch's ProcessGroupGloo)" "libgloo-dev")
+endif()
 # Debian's LibTorch uses whatever libblas.so.3 the system selects: require OpenBLAS so that it
 # is not the 3-8x slower reference BLAS.
 if(EXISTS "/etc/debian_version" AND NOT OCCPLAN_ALLOW_REFERENCE_BLAS)

@@ -36,3 +36,8 @@ set_tests_properties(install_consumer PROPERTIES TIMEOUT 600 LABELS install)
 
 # libFuzzer targets with their bounded CTest runs.
 add_subdirectory(fuzz)
+
+# The distributed-training test starts `occplan train` ranks as child processes.
+if(TARGET train_distributed_test)
+  add_dependencies(train_distributed_test occplan_cli)
+endif()

@@ -368,5 +368,150 @@ TEST_F(LossTest, SceneInformerWinnerIsTheModeWithTheSmallestSummedDistance) {
   EXPECT_NEAR(match.trajectory.item<double>(), 0.5, 1e-6);
 }
 
+
+/// Samples [first, first + count) of a batch: its outputs (views into the same leaves, so
+/// gradients reach them), masks and targets.
+struct BatchPart {
+  ModelOutput output;
+  torch::Tensor anchor_mask;
+  TargetBatch targets;
+  torch::Tensor sigma;
+};
+BatchPart Part(const ModelOutput& o, const torch::Tensor& mask, const TargetBatch& t,
+               const torch::Tensor& sigma, int64_t first, int64_t count) {
+  const auto cut = [&](const torch::Tensor& x) { return x.narrow(0, first, count); };
+  BatchPart p;
+  p.output.class_logits = cut(o.class_logits);
+  p.output.position = cut(o.position);
+  p.output.heading = cut(o.heading);
+  p.output.trajectories = cut(o.trajectories);
+  p.output.mode_logits = cut(o.mode_logits);
+  p.anchor_mask = cut(mask);
+  p.targets.gt_position = cut(t.gt_position);
+  p.targets.gt_heading = cut(t.gt_heading);
+  p.targets.gt_class = cut(t.gt_class);
+  p.targets.gt_future = cut(t.gt_future);
+  p.targets.gt_future_valid = cut(t.gt_future_valid);
+  p.targets.gt_mask = cut(t.gt_mask);
+  p.targets.gt_hidden = cut(t.gt_hidden);
+  p.targets.gt_label_anchor = cut(t.gt_label_anchor);
+  p.sigma = cut(sigma);
+  return p;
+}
+
+std::vector<torch::Tensor> Leaves(const ModelOutput& o) {
+  return {o.class_logits, o.position, o.heading, o.trajectories, o.mode_logits};
+}
+
+/// The leaves' gradients (zero for a leaf the loss does not reach).
+std::vector<torch::Tensor> Gradients(const ModelOutput& o) {
+  std::vector<torch::Tensor> grads;
+  for (const torch::Tensor& leaf : Leaves(o))
+    grads.push_back(leaf.grad().defined() ? leaf.grad().clone() : torch::zeros_like(leaf));
+  return grads;
+}
+
+/// The largest gradient difference over the leaves, relative to the largest gradient.
+double RelativeGradientDifference(const std::vector<torch::Tensor>& a,
+                                  const std::vector<torch::Tensor>& b) {
+  double diff = 0.0, scale = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    diff = std::max(diff, (a[i] - b[i]).abs().max().item<double>());
+    scale = std::max(scale, a[i].abs().max().item<double>());
+  }
+  return diff / std::max(scale, 1e-30);
+}
+
+// Data-parallel training splits a batch over ranks and sums the ranks' normalising counts
+// (docs/distributed.md): the shares' losses must then add up to the whole batch's loss, term by
+// term, and so must their gradients — for both losses, with unequal halves.
+TEST_F(LossTest, SharesWithSummedNormalisersAddUpToTheWholeBatch) {
+  const int64_t b = 4, n = 9, g = 3, modes = 2;
+  for (const bool match : {true, false}) {
+    SCOPED_TRACE(match ? "MatchInformer" : "SceneInformer");
+    const ModelOutput out = RandomOutput(b, n, match ? kNumClasses : 2, modes);
+    TargetBatch t = RandomTargets(b, g);
+    t.gt_future_valid[1][0].fill_(false);  // a matched agent may have no future
+    t.gt_mask[3][2] = false;
+    t.gt_label_anchor = torch::randint(0, n, {b, g}, torch::kInt64);
+    torch::Tensor mask = torch::rand({b, n}) > 0.3;
+    mask.select(1, 0).fill_(true);
+    const MatchInformerLossOptions match_options;
+    SceneInformerLossOptions scene_options;
+    scene_options.occupied_weight = 5.0;
+    const torch::Tensor sigma = match ? HungarianMatch(out, mask, t, match_options.matching)
+                                      : SceneInformerAssignment(out.position.detach(), mask, t);
+    const auto loss = [&](const BatchPart& p, const LossNormalizers* normalizers) {
+      return match ? MatchInformerLoss(p.output, p.anchor_mask, p.targets, p.sigma,
+                                       match_options, normalizers)
+                   : SceneInformerLoss(p.output, p.anchor_mask, p.targets, p.sigma,
+                                       scene_options, normalizers);
+    };
+    const auto counts = [&](const BatchPart& p) {
+      return match ? MatchInformerLossNormalizers(p.anchor_mask, p.targets, p.sigma, match_options)
+                   : SceneInformerLossNormalizers(p.anchor_mask, p.targets, p.sigma,
+                                                  scene_options);
+    };
+
+    const BatchPart whole = Part(out, mask, t, sigma, 0, b);
+    const LossTerms full = loss(whole, nullptr);
+    // The batch's own counts reproduce its loss exactly.
+    const LossNormalizers own = counts(whole);
+    EXPECT_EQ(own.assigned_anchors, full.num_assigned_anchors);
+    const LossTerms full_again = loss(whole, &own);
+    EXPECT_NEAR(full_again.total.item<double>(), full.total.item<double>(),
+                1e-6 * std::abs(full.total.item<double>()));
+    full.total.backward();
+    const std::vector<torch::Tensor> full_grads = Gradients(out);
+
+    // Two unequal shares (1 and 3 samples), each normalised by the summed counts.
+    const BatchPart first = Part(out, mask, t, sigma, 0, 1);
+    const BatchPart second = Part(out, mask, t, sigma, 1, 3);
+    const LossNormalizers a = counts(first), c = counts(second);
+    LossNormalizers sum;
+    sum.class_weight = a.class_weight + c.class_weight;
+    sum.assigned_anchors = a.assigned_anchors + c.assigned_anchors;
+    sum.anchors_with_future = a.anchors_with_future + c.anchors_with_future;
+    EXPECT_NEAR(sum.class_weight, own.class_weight, 1e-4);
+    EXPECT_EQ(sum.assigned_anchors, own.assigned_anchors);
+    EXPECT_EQ(sum.anchors_with_future, own.anchors_with_future);
+    EXPECT_GT(own.anchors_with_future, 0.0);
+    sum.scale = 2.0;  // two ranks: the mean of the shares is the whole
+    const LossTerms x = loss(first, &sum), y = loss(second, &sum);
+    const auto mean = [](const torch::Tensor& p, const torch::Tensor& q) {
+      return 0.5 * (p.item<double>() + q.item<double>());
+    };
+    const double tolerance = 1e-5;
+    EXPECT_NEAR(mean(x.total, y.total), full.total.item<double>(), tolerance);
+    EXPECT_NEAR(mean(x.classification, y.classification), full.classification.item<double>(),
+                tolerance);
+    EXPECT_NEAR(mean(x.position, y.position), full.position.item<double>(), tolerance);
+    EXPECT_NEAR(mean(x.heading, y.heading), full.heading.item<double>(), tolerance);
+    EXPECT_NEAR(mean(x.trajectory, y.trajectory), full.trajectory.item<double>(), tolerance);
+    EXPECT_NEAR(mean(x.mode, y.mode), full.mode.item<double>(), tolerance);
+
+    for (const torch::Tensor& leaf : Leaves(out)) leaf.mutable_grad().reset();
+    (0.5 * (x.total + y.total)).backward();
+    EXPECT_LT(RelativeGradientDifference(full_grads, Gradients(out)), 1e-5);
+
+    // Each share's own mean is not the whole batch's: the summed counts are what makes it add up.
+    const LossTerms x_own = loss(first, nullptr), y_own = loss(second, nullptr);
+    EXPECT_GT(std::abs(mean(x_own.total, y_own.total) - full.total.item<double>()), 1e-3);
+  }
+}
+
+TEST_F(LossTest, BadNormalisersAreRejected) {
+  const ModelOutput out = RandomOutput(1, 3, kNumClasses, 2);
+  const TargetBatch t = RandomTargets(1, 2);
+  const torch::Tensor mask = torch::ones({1, 3}, torch::kBool);
+  const torch::Tensor sigma = HungarianMatch(out, mask, t, {});
+  LossNormalizers bad;
+  bad.assigned_anchors = -1.0;
+  EXPECT_THROW(MatchInformerLoss(out, mask, t, sigma, {}, &bad), std::invalid_argument);
+  bad.assigned_anchors = 1.0;
+  bad.scale = 0.0;
+  EXPECT_THROW(MatchInformerLoss(out, mask, t, sigma, {}, &bad), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace occplan::train

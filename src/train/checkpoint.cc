@@ -66,15 +66,8 @@ struct OpenedCheckpoint {
   TrainingProgress progress;
 };
 
-/// Reads and checks the header of the checkpoint at `path` (see checkpoint.h for the errors).
-OpenedCheckpoint Open(const std::string& path) {
-  if (!std::filesystem::exists(path)) Fail(path, "file does not exist");
-  std::string bytes;
-  try {
-    bytes = ReadWholeFile(path);
-  } catch (const std::exception& e) {
-    Fail(path, std::string("cannot be read: ") + e.what());
-  }
+/// Reads and checks the header of the checkpoint held in `bytes` (read from `path`).
+OpenedCheckpoint OpenBytes(const std::string& bytes, const std::string& path) {
   OpenedCheckpoint opened;
   try {
     std::istringstream stream(bytes);
@@ -107,6 +100,23 @@ OpenedCheckpoint Open(const std::string& path) {
     Fail(path, "negative step or sample index in the header");
   return opened;
 }
+
+/// Reads and checks the header of the checkpoint at `path` (see checkpoint.h for the errors).
+OpenedCheckpoint Open(const std::string& path) {
+  if (!std::filesystem::exists(path)) Fail(path, "file does not exist");
+  std::string bytes;
+  try {
+    bytes = ReadWholeFile(path);
+  } catch (const std::exception& e) {
+    Fail(path, std::string("cannot be read: ") + e.what());
+  }
+  return OpenBytes(bytes, path);
+}
+
+/// LoadCheckpoint's work on an opened checkpoint.
+TrainingProgress Load(OpenedCheckpoint& opened, const std::string& path,
+                      const model::ModelConfig& config, model::Informer& model,
+                      torch::optim::Optimizer* optimizer);
 
 /// Throws naming the first differing network settings when `stored` and `wanted` differ in
 /// anything but the training schedule.
@@ -208,9 +218,29 @@ model::ModelConfig ReadCheckpointConfig(const std::string& path) {
   return Open(path).config;
 }
 
+model::ModelConfig ReadCheckpointConfigFromBytes(const std::string& bytes,
+                                                const std::string& name) {
+  return OpenBytes(bytes, name).config;
+}
+
 TrainingProgress LoadCheckpoint(const std::string& path, const model::ModelConfig& config,
                                 model::Informer& model, torch::optim::Optimizer* optimizer) {
   OpenedCheckpoint opened = Open(path);
+  return Load(opened, path, config, model, optimizer);
+}
+
+TrainingProgress LoadCheckpointFromBytes(const std::string& bytes, const std::string& name,
+                                         const model::ModelConfig& config, model::Informer& model,
+                                         torch::optim::Optimizer* optimizer) {
+  OpenedCheckpoint opened = OpenBytes(bytes, name);
+  return Load(opened, name, config, model, optimizer);
+}
+
+namespace {
+
+TrainingProgress Load(OpenedCheckpoint& opened, const std::string& path,
+                      const model::ModelConfig& config, model::Informer& model,
+                      torch::optim::Optimizer* optimizer) {
   CheckSameNetwork(path, opened.config, config);
   torch::Tensor rng_state;
   try {
@@ -238,6 +268,8 @@ TrainingProgress LoadCheckpoint(const std::string& path, const model::ModelConfi
   }
   return opened.progress;
 }
+
+}  // namespace
 
 InferenceModel LoadModelForInference(const std::string& path) {
   OpenedCheckpoint opened = Open(path);

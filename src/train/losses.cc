@@ -82,10 +82,11 @@ torch::Tensor Zero(const torch::Tensor& like) {
 }
 
 /// Per-anchor terms of anchors carrying an agent: fills position, heading, trajectory and mode
-/// of `terms` (means over the relevant anchors; zero when there is none).
+/// of `terms` (means over the relevant anchors, or sums divided by `normalizers`' counts when
+/// given; zero when there is none).
 void AssignedAnchorTerms(const model::ModelOutput& output, const torch::Tensor& assigned_mask,
                          const torch::Tensor& assignment, const model::TargetBatch& targets,
-                         WinnerRule rule, LossTerms* terms) {
+                         WinnerRule rule, const LossNormalizers* normalizers, LossTerms* terms) {
   const torch::Tensor zero = Zero(output.position);
   terms->position = zero;
   terms->heading = zero;
@@ -100,13 +101,19 @@ void AssignedAnchorTerms(const model::ModelOutput& output, const torch::Tensor& 
   // Position: MSE over (x, y) = ½‖p̂ − p‖².
   const torch::Tensor pred_pos = output.position.index({b_idx, n_idx});
   const torch::Tensor gt_pos = targets.gt_position.index({b_idx, g_idx}).to(pred_pos.dtype());
-  terms->position = (pred_pos - gt_pos).pow(2).mean(-1).mean();
+  const torch::Tensor position_mse = (pred_pos - gt_pos).pow(2).mean(-1);  // [K]
+  terms->position =
+      normalizers ? position_mse.sum() * (normalizers->scale / normalizers->assigned_anchors)
+                  : position_mse.mean();
 
   // Heading: 1 − û·u with u = (cos θ, sin θ).
   const torch::Tensor gt_theta = targets.gt_heading.index({b_idx, g_idx}).to(pred_pos.dtype());
   const torch::Tensor u = torch::stack({torch::cos(gt_theta), torch::sin(gt_theta)}, -1);
   const torch::Tensor pred_u = output.heading.index({b_idx, n_idx});
-  terms->heading = (1.0 - (pred_u * u).sum(-1)).mean();
+  const torch::Tensor heading_error = 1.0 - (pred_u * u).sum(-1);  // [K]
+  terms->heading =
+      normalizers ? heading_error.sum() * (normalizers->scale / normalizers->assigned_anchors)
+                  : heading_error.mean();
 
   // Trajectory: winner-takes-all over modes, valid future steps only.
   const torch::Tensor pred_traj = output.trajectories.index({b_idx, n_idx});  // [K, M, T, 2]
@@ -136,20 +143,58 @@ void AssignedAnchorTerms(const model::ModelOutput& output, const torch::Tensor& 
   const torch::Tensor mode_logp = torch::log_softmax(output.mode_logits.index({b_idx, n_idx}), -1);
   const torch::Tensor mode_ce = -mode_logp.gather(1, winner.unsqueeze(1)).squeeze(1);  // [K]
   const torch::Tensor w = has_future.to(pred_traj.dtype());
+  if (normalizers) {
+    const double factor = normalizers->scale / normalizers->anchors_with_future;
+    terms->trajectory = (winner_mse * w).sum() * factor;
+    terms->mode = (mode_ce * w).sum() * factor;
+    return;
+  }
   terms->trajectory = (winner_mse * w).sum() / static_cast<double>(num_with_future);
   terms->mode = (mode_ce * w).sum() / static_cast<double>(num_with_future);
 }
 
 /// Weighted-mean cross-entropy Σ w·CE / Σ w over anchors with w > 0 (PyTorch's
-/// CrossEntropyLoss(weight) convention); zero when all weights are zero.
+/// CrossEntropyLoss(weight) convention); zero when all weights are zero. With `normalizers`,
+/// Σ w·CE · scale / normalizers->class_weight.
 torch::Tensor WeightedCrossEntropy(const torch::Tensor& logits, const torch::Tensor& target,
-                                   const torch::Tensor& weight) {
+                                   const torch::Tensor& weight,
+                                   const LossNormalizers* normalizers) {
   const torch::Tensor logp = torch::log_softmax(logits, -1);
   const torch::Tensor ce = -logp.gather(-1, target.unsqueeze(-1)).squeeze(-1);
   const torch::Tensor w = weight.to(logits.dtype());
+  if (normalizers) {
+    if (normalizers->class_weight <= 0.0) return Zero(logits);
+    return (ce * w).sum() * (normalizers->scale / normalizers->class_weight);
+  }
   const double weight_sum = w.sum().item<double>();
   if (weight_sum <= 0.0) return Zero(logits);
   return (ce * w).sum() / weight_sum;
+}
+
+/// Anchors of `assigned` whose agent (σ) has at least one valid future step.
+double AnchorsWithFuture(const torch::Tensor& assigned, const torch::Tensor& assignment,
+                         const model::TargetBatch& targets) {
+  const torch::Tensor where = assigned.nonzero();
+  if (where.size(0) == 0) return 0.0;
+  const torch::Tensor b_idx = where.select(1, 0);
+  const torch::Tensor g_idx = assignment.index({b_idx, where.select(1, 1)});
+  const torch::Tensor valid = targets.gt_future_valid.index({b_idx, g_idx}).to(torch::kFloat);
+  return static_cast<double>((valid.sum(-1) > 0).sum().item<std::int64_t>());
+}
+
+/// Throws std::invalid_argument unless `normalizers` (when given) are usable.
+void CheckNormalizers(const LossNormalizers* normalizers, const char* loss) {
+  if (!normalizers) return;
+  const LossNormalizers& n = *normalizers;
+  for (double v : {n.class_weight, n.assigned_anchors, n.anchors_with_future}) {
+    if (!std::isfinite(v) || v < 0.0)
+      throw std::invalid_argument(std::string(loss) + ": a normaliser count is " +
+                                  std::to_string(v) + ", must be finite and >= 0");
+  }
+  if (!std::isfinite(n.scale) || n.scale <= 0.0) {
+    throw std::invalid_argument(std::string(loss) + ": normalisers' scale = " +
+                                std::to_string(n.scale) + ": must be > 0");
+  }
 }
 
 /// Assigned-anchor mask on the output device: σ ≥ 0 and the anchor is real.
@@ -267,8 +312,10 @@ torch::Tensor SceneInformerAssignment(const torch::Tensor& anchors,
 
 LossTerms MatchInformerLoss(const model::ModelOutput& output, const torch::Tensor& anchor_mask,
                             const model::TargetBatch& targets, const torch::Tensor& assignment,
-                            const MatchInformerLossOptions& options) {
+                            const MatchInformerLossOptions& options,
+                            const LossNormalizers* normalizers) {
   const auto [b, n] = CheckShapes(output, anchor_mask, targets);
+  CheckNormalizers(normalizers, "MatchInformerLoss");
   if (output.class_logits.size(2) != model::kNumClasses) {
     throw std::invalid_argument("MatchInformerLoss: class_logits have " +
                                 std::to_string(output.class_logits.size(2)) +
@@ -294,8 +341,10 @@ LossTerms MatchInformerLoss(const model::ModelOutput& output, const torch::Tenso
       real.to(output.class_logits.dtype());
 
   LossTerms terms;
-  terms.classification = WeightedCrossEntropy(output.class_logits, target_class, weight);
-  AssignedAnchorTerms(output, assigned, sigma, t, WinnerRule::kMeanSquaredError, &terms);
+  terms.classification =
+      WeightedCrossEntropy(output.class_logits, target_class, weight, normalizers);
+  AssignedAnchorTerms(output, assigned, sigma, t, WinnerRule::kMeanSquaredError, normalizers,
+                      &terms);
   terms.total = options.omega_class * terms.classification +
                 options.omega_pos * (terms.position + terms.heading);
   if (options.trajectory_loss)
@@ -307,8 +356,10 @@ LossTerms MatchInformerLoss(const model::ModelOutput& output, const torch::Tenso
 
 LossTerms SceneInformerLoss(const model::ModelOutput& output, const torch::Tensor& anchor_mask,
                             const model::TargetBatch& targets, const torch::Tensor& assignment,
-                            const SceneInformerLossOptions& options) {
+                            const SceneInformerLossOptions& options,
+                            const LossNormalizers* normalizers) {
   const auto [b, n] = CheckShapes(output, anchor_mask, targets);
+  CheckNormalizers(normalizers, "SceneInformerLoss");
   if (output.class_logits.size(2) != 2) {
     throw std::invalid_argument("SceneInformerLoss: class_logits have " +
                                 std::to_string(output.class_logits.size(2)) +
@@ -330,8 +381,10 @@ LossTerms SceneInformerLoss(const model::ModelOutput& output, const torch::Tenso
       real.to(fopts.dtype());
 
   LossTerms terms;
-  terms.classification = WeightedCrossEntropy(output.class_logits, target_class, weight);
-  AssignedAnchorTerms(output, assigned, sigma, t, WinnerRule::kSummedDistance, &terms);
+  terms.classification =
+      WeightedCrossEntropy(output.class_logits, target_class, weight, normalizers);
+  AssignedAnchorTerms(output, assigned, sigma, t, WinnerRule::kSummedDistance, normalizers,
+                      &terms);
   // The baseline has no positional head: its position and heading are not trained.
   terms.position = Zero(output.position);
   terms.heading = Zero(output.position);
@@ -340,6 +393,45 @@ LossTerms SceneInformerLoss(const model::ModelOutput& output, const torch::Tenso
   terms.num_assigned_anchors = static_cast<int>(assigned.sum().item<int64_t>());
   terms.num_real_anchors = static_cast<int>(real.sum().item<int64_t>());
   return terms;
+}
+
+LossNormalizers MatchInformerLossNormalizers(const torch::Tensor& anchor_mask,
+                                             const model::TargetBatch& targets,
+                                             const torch::Tensor& assignment,
+                                             const MatchInformerLossOptions& options) {
+  const torch::Tensor real = anchor_mask.to(torch::kCPU, torch::kBool);
+  const torch::Tensor sigma = assignment.to(torch::kCPU, torch::kInt64);
+  const torch::Tensor assigned = AssignedMask(sigma, real);
+  const int64_t b = real.size(0), n = real.size(1);
+  const auto fopts = torch::TensorOptions().dtype(torch::kFloat);
+  const torch::Tensor weight = torch::where(assigned, torch::ones({b, n}, fopts),
+                                            torch::full({b, n}, options.no_class_weight, fopts)) *
+                               real.to(torch::kFloat);
+  LossNormalizers result;
+  result.class_weight = weight.sum().item<double>();
+  result.assigned_anchors = static_cast<double>(assigned.sum().item<int64_t>());
+  result.anchors_with_future = AnchorsWithFuture(assigned, sigma, targets.To(torch::kCPU));
+  return result;
+}
+
+LossNormalizers SceneInformerLossNormalizers(const torch::Tensor& anchor_mask,
+                                             const model::TargetBatch& targets,
+                                             const torch::Tensor& assignment,
+                                             const SceneInformerLossOptions& options) {
+  const torch::Tensor real = anchor_mask.to(torch::kCPU, torch::kBool);
+  const torch::Tensor sigma = assignment.to(torch::kCPU, torch::kInt64);
+  const torch::Tensor assigned = AssignedMask(sigma, real);
+  const int64_t b = real.size(0), n = real.size(1);
+  const auto fopts = torch::TensorOptions().dtype(torch::kFloat);
+  const torch::Tensor weight =
+      torch::where(assigned, torch::full({b, n}, options.occupied_weight, fopts),
+                   torch::full({b, n}, options.free_weight, fopts)) *
+      real.to(torch::kFloat);
+  LossNormalizers result;
+  result.class_weight = weight.sum().item<double>();
+  result.assigned_anchors = static_cast<double>(assigned.sum().item<int64_t>());
+  result.anchors_with_future = AnchorsWithFuture(assigned, sigma, targets.To(torch::kCPU));
+  return result;
 }
 
 }  // namespace occplan::train

@@ -55,6 +55,16 @@ model::ModelConfig ReadCheckpointConfig(const std::string& path);
 TrainingProgress LoadCheckpoint(const std::string& path, const model::ModelConfig& config,
                                 model::Informer& model, torch::optim::Optimizer* optimizer);
 
+/// ReadCheckpointConfig on the bytes of a checkpoint file already read; `name` stands for the
+/// file in messages.
+model::ModelConfig ReadCheckpointConfigFromBytes(const std::string& bytes, const std::string& name);
+
+/// LoadCheckpoint on the bytes of a checkpoint file already read (a distributed run reads rank
+/// 0's file once and hands every rank the same bytes); `name` stands for the file in messages.
+TrainingProgress LoadCheckpointFromBytes(const std::string& bytes, const std::string& name,
+                                         const model::ModelConfig& config, model::Informer& model,
+                                         torch::optim::Optimizer* optimizer);
+
 /// A trained model ready for prediction.
 struct InferenceModel {
   model::ModelConfig config;         ///< The configuration stored in the checkpoint.

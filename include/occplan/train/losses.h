@@ -69,6 +69,22 @@ struct LossTerms {
   int num_real_anchors = 0;
 };
 
+/// The counts a loss divides its sums by. Without them a loss uses its own batch's counts;
+/// data-parallel training passes the counts summed over every rank's batch (and the world size
+/// as `scale`), so that each rank's loss is its share of the loss of the whole global batch
+/// and the mean of the ranks' gradients is that loss's gradient (docs/distributed.md).
+struct LossNormalizers {
+  /// Σ w over the real anchors: the divisor of the class cross-entropy (<= 0: the term is 0).
+  double class_weight = 0.0;
+  /// Anchors paired with an agent: the divisor of the position and heading terms.
+  double assigned_anchors = 0.0;
+  /// Paired anchors whose agent has at least one valid future step: the divisor of the
+  /// trajectory and mode terms.
+  double anchors_with_future = 0.0;
+  /// Factor on every term (> 0): the world size in data-parallel training, 1 otherwise.
+  double scale = 1.0;
+};
+
 /// Hungarian matching of every sample of a batch (MatchInformer). Rows are the real
 /// ground-truth agents (hidden and observed), columns the real anchors; the cost uses the
 /// detached CPU copies of `output.position` and softmax(`output.class_logits`). With more
@@ -87,15 +103,33 @@ torch::Tensor SceneInformerAssignment(const torch::Tensor& anchors,
                                       const torch::Tensor& anchor_mask,
                                       const model::TargetBatch& targets);
 
-/// The MatchInformer loss for a given assignment σ (from HungarianMatch).
+/// The MatchInformer loss for a given assignment σ (from HungarianMatch). With `normalizers`
+/// the terms are sums over this batch divided by those counts (times their scale); without,
+/// by this batch's own counts (MatchInformerLossNormalizers).
 LossTerms MatchInformerLoss(const model::ModelOutput& output, const torch::Tensor& anchor_mask,
                             const model::TargetBatch& targets, const torch::Tensor& assignment,
-                            const MatchInformerLossOptions& options);
+                            const MatchInformerLossOptions& options,
+                            const LossNormalizers* normalizers = nullptr);
 
 /// The SceneInformer loss for a given assignment σ (from SceneInformerAssignment).
-/// `output.class_logits` must have 2 classes (free, occupied).
+/// `output.class_logits` must have 2 classes (free, occupied). `normalizers` as for
+/// MatchInformerLoss.
 LossTerms SceneInformerLoss(const model::ModelOutput& output, const torch::Tensor& anchor_mask,
                             const model::TargetBatch& targets, const torch::Tensor& assignment,
-                            const SceneInformerLossOptions& options);
+                            const SceneInformerLossOptions& options,
+                            const LossNormalizers* normalizers = nullptr);
+
+/// This batch's own counts for MatchInformerLoss (scale 1): the loss divides by exactly these
+/// when it is given none.
+LossNormalizers MatchInformerLossNormalizers(const torch::Tensor& anchor_mask,
+                                             const model::TargetBatch& targets,
+                                             const torch::Tensor& assignment,
+                                             const MatchInformerLossOptions& options);
+
+/// This batch's own counts for SceneInformerLoss (scale 1).
+LossNormalizers SceneInformerLossNormalizers(const torch::Tensor& anchor_mask,
+                                             const model::TargetBatch& targets,
+                                             const torch::Tensor& assignment,
+                                             const SceneInformerLossOptions& options);
 
 }  // namespace occplan::train

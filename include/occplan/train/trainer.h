@@ -4,7 +4,10 @@
 // batches of consecutive training samples (step s uses samples s·B .. s·B + B − 1, so a resumed
 // run sees the same data), validation on a fixed set of validation samples, a CSV log, a
 // progress line on stderr and atomic checkpoints. The pieces are free functions too, so a test
-// or a tool can take single steps.
+// or a tool can take single steps. With TrainOptions::distributed, the process is one rank of
+// a data-parallel group (docs/distributed.md): rank r of N takes samples s·B·N + r·B ..
+// s·B·N + r·B + B − 1 at step s, and the gradients are averaged over the ranks before the
+// clipping, so N ranks of batch B train as one process of batch N·B.
 #pragma once
 
 #include <torch/torch.h>
@@ -16,9 +19,19 @@
 #include "occplan/model/config.h"
 #include "occplan/model/informer.h"
 #include "occplan/train/dataset.h"
+#include "occplan/train/distributed.h"
 #include "occplan/train/losses.h"
 
 namespace occplan::train {
+
+/// Where the model trains.
+enum class TrainDevice {
+  kCpu,   ///< The CPU.
+  kCuda,  ///< The first CUDA device; only where torch::cuda::is_available(), one process.
+};
+
+/// "cpu" or "cuda".
+const char* TrainDeviceName(TrainDevice device);
 
 /// Options of one training run. Zero intervals and steps mean "take the config's value".
 struct TrainOptions {
@@ -49,8 +62,14 @@ struct TrainOptions {
   std::int64_t checkpoint_interval = 0;
   /// Validation samples 0 .. validation_samples − 1 of the validation split (>= 0; 0 = none).
   int validation_samples = 64;
-  /// Whether to print progress to stderr.
+  /// Whether to print progress to stderr (rank 0 only in a distributed run).
   bool progress = true;
+  /// This process's place in a data-parallel run; the default (world size 1) is a plain run.
+  /// config.train.batch_size is per rank: a step trains on world_size · batch_size samples.
+  DistributedOptions distributed;
+  /// Where the model trains. kCuda throws std::invalid_argument where this LibTorch has no
+  /// CUDA, and with a world size above 1 (that would need ProcessGroupNCCL, not built here).
+  TrainDevice device = TrainDevice::kCpu;
 };
 
 /// Loss terms as plain numbers (for logs and results).
@@ -120,7 +139,8 @@ ValidationResult Validate(model::Informer& model, const model::ModelConfig& conf
                           const SampleSource& source, int num_samples, int batch_size, int threads);
 
 /// Runs (or resumes) a training run. Throws std::invalid_argument for bad options and
-/// std::runtime_error for unreadable checkpoints or unwritable outputs (naming the path).
+/// std::runtime_error for unreadable checkpoints or unwritable outputs (naming the path), and,
+/// in a distributed run, when a peer does not join or stops answering within the timeout.
 TrainResult Train(const TrainOptions& options);
 
 }  // namespace occplan::train
