@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
 #include <cmath>
 #include <exception>
 #include <filesystem>
@@ -277,15 +278,20 @@ TEST(TrainDistributedTest, TwoProcessesClaimingOneRankAreRefused) {
   int connected = 0;
   std::vector<std::string> refusals;
   std::vector<std::thread> threads;
+  std::condition_variable refused;
   for (const int rank : {0, 1, 1}) {
     threads.emplace_back([&, rank] {
       try {
-        ProcessGroup::Connect(Rank(rank, 2, port, 10.0));
-        std::lock_guard<std::mutex> lock(mutex);
+        const std::unique_ptr<ProcessGroup> group =
+            ProcessGroup::Connect(Rank(rank, 2, port, 10.0));
+        std::unique_lock<std::mutex> lock(mutex);
         ++connected;
+        // Rank 0's store must outlive the late rank 1's attempt.
+        refused.wait_for(lock, std::chrono::seconds(10), [&] { return !refusals.empty(); });
       } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(mutex);
         refusals.push_back(e.what());
+        refused.notify_all();
       }
     });
   }
@@ -293,6 +299,26 @@ TEST(TrainDistributedTest, TwoProcessesClaimingOneRankAreRefused) {
   EXPECT_EQ(connected, 2);
   ASSERT_EQ(refusals.size(), 1u);
   EXPECT_THAT(refusals[0], HasSubstr("rank 1 of 2: another process already joined"));
+}
+
+TEST(TrainDistributedTest, RanksThatDisagreeOnTheWorldSizeAreRefused) {
+  const int port = FreePort();
+  std::string refusal;
+  std::thread server([&] {
+    try {
+      ProcessGroup::Connect(Rank(0, 2, port, 3.0));
+    } catch (const std::exception&) {
+      // Times out: its peer left.
+    }
+  });
+  try {
+    ProcessGroup::Connect(Rank(1, 3, port, 3.0));
+  } catch (const std::invalid_argument& e) {
+    refusal = e.what();
+  }
+  server.join();
+  EXPECT_THAT(refusal, HasSubstr("rank 1 of 3: rank 0 at 127.0.0.1:" + std::to_string(port) +
+                                 " runs with world size 2, this rank with 3"));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -608,6 +634,22 @@ TEST(TrainDistributedCliTest, ResumedGroupEqualsUninterruptedGroup) {
             0.0);
   EXPECT_EQ(TrainRows(dir + "/whole/train_log.csv"), TrainRows(dir + "/split/train_log.csv"));
   EXPECT_EQ(TrainRows(dir + "/split/train_log.csv").size(), 3u);
+}
+
+// --resume without a checkpoint: rank 0 says why, and rank 1 stops with rank 0's reason.
+TEST(TrainDistributedCliTest, WhenRankZeroCannotStartTheOthersSayWhy) {
+  const std::string dir = occplan::testing::TempDir();
+  const std::string config = WriteConfig(dir, "tiny-b2", 2);
+  const int port = FreePort();
+  const std::vector<std::string> extra = {"--resume", "--dist-timeout", "30"};
+  Child rank0(RankArgs(config, dir + "/run", 0, port, extra), {}, dir + "/rank0");
+  Child rank1(RankArgs(config, dir + "/run", 1, port, extra), {}, dir + "/rank1");
+  EXPECT_EQ(rank0.Wait(60), 1);
+  EXPECT_EQ(rank1.Wait(60), 1);
+  const std::string missing = "checkpoint " + dir + "/run/checkpoint.pt: file does not exist";
+  EXPECT_EQ(rank0.err(), "occplan: error: " + missing + "\n");
+  EXPECT_EQ(rank1.err(), "occplan: error: train: rank 1 of 2: rank 0 could not start the run: " +
+                             missing + "\n");
 }
 
 /// Starts a long two-rank run, waits until rank 0 has logged a step, sends `signal` to rank 1
