@@ -410,9 +410,9 @@ class Child {
   std::chrono::steady_clock::time_point start_;
 };
 
-/// A MatchInformer small enough for a step in well under a second; no dropout (its masks are
-/// drawn per rank, so they would differ from one process's by construction).
-model::ModelConfig TinyConfig(int batch_size) {
+/// A MatchInformer small enough for a step in well under a second; no dropout unless asked
+/// (its masks are drawn per rank, so they differ from one process's by construction).
+model::ModelConfig TinyConfig(int batch_size, double dropout = 0.0) {
   model::ModelConfig c;
   c.variant = model::Variant::kMatchInformer;
   c.d_model = 16;
@@ -420,7 +420,7 @@ model::ModelConfig TinyConfig(int batch_size) {
   c.feedforward_width = 32;
   c.encoder_layers = 1;
   c.decoder_layers = 1;
-  c.dropout = 0.0;
+  c.dropout = dropout;
   c.agent_mlp_hidden = {16};
   c.polyline_point_widths = {16};
   c.polyline_pooled_hidden = {16};
@@ -442,9 +442,10 @@ model::ModelConfig TinyConfig(int batch_size) {
   return c;
 }
 
-std::string WriteConfig(const std::string& dir, const std::string& name, int batch_size) {
+std::string WriteConfig(const std::string& dir, const std::string& name, int batch_size,
+                        double dropout = 0.0) {
   const std::string path = dir + "/" + name + ".yaml";
-  occplan::testing::WriteFile(path, model::ModelConfigToYaml(TinyConfig(batch_size)));
+  occplan::testing::WriteFile(path, model::ModelConfigToYaml(TinyConfig(batch_size, dropout)));
   return path;
 }
 
@@ -621,10 +622,12 @@ TEST(TrainDistributedCliTest, TwoRanksEqualOneProcessWithTheDoubledBatch) {
 }
 
 // A group stopped at step 2 and resumed (every rank from rank 0's checkpoint) ends where an
-// uninterrupted group does, bit for bit: the data position follows from the step.
+// uninterrupted group does, bit for bit: the data position follows from the step, and with
+// dropout each rank's masks follow from (seed, step, rank), not from a generator state that only
+// rank 0's checkpoint could hold.
 TEST(TrainDistributedCliTest, ResumedGroupEqualsUninterruptedGroup) {
   const std::string dir = occplan::testing::TempDir();
-  const std::string config = WriteConfig(dir, "tiny-b2", 2);
+  const std::string config = WriteConfig(dir, "tiny-b2-dropout", 2, /*dropout=*/0.1);
   // The uninterrupted group is launched the torchrun way, through the environment.
   RunTwoRanks(dir, "whole", config, dir + "/whole", {}, /*via_environment=*/true);
   RunTwoRanks(dir, "first", config, dir + "/split", {"--stop-at", "2"});
