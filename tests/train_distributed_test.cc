@@ -655,6 +655,26 @@ TEST(TrainDistributedCliTest, WhenRankZeroCannotStartTheOthersSayWhy) {
                              missing + "\n");
 }
 
+// Ranks given different settings (here --steps) all stop before anything is written; the rank
+// that differs names the difference.
+TEST(TrainDistributedCliTest, RanksWithDifferentSettingsStopBeforeWriting) {
+  const std::string dir = occplan::testing::TempDir();
+  const std::string config = WriteConfig(dir, "tiny-b2", 2);
+  const int port = FreePort();
+  Child rank0(RankArgs(config, dir + "/run", 0, port, {"--steps", "3"}), {}, dir + "/rank0");
+  Child rank1(RankArgs(config, dir + "/run", 1, port, {"--steps", "4"}), {}, dir + "/rank1");
+  EXPECT_EQ(rank0.Wait(60), 1);
+  EXPECT_EQ(rank1.Wait(60), 1);
+  EXPECT_EQ(rank1.err(),
+            "occplan: error: train: rank 1 of 2: this rank's settings differ from rank 0's: "
+            "'  steps: 4' here, '  steps: 3' on rank 0\n");
+  const std::string err0 = rank0.err();
+  EXPECT_THAT(err0, HasSubstr("occplan: error: train: rank 0 of 2: 1 rank(s) run other settings "
+                              "than rank 0"));
+  EXPECT_EQ(std::count(err0.begin(), err0.end(), '\n'), 1) << err0;
+  EXPECT_FALSE(fs::exists(dir + "/run"));
+}
+
 /// Starts a long two-rank run, waits until rank 0 has logged a step, sends `signal` to rank 1
 /// and expects rank 0 to stop within `within_s` with one line holding `reason`.
 void ExpectRankZeroStopsWhenItsPeer(int signal, double timeout_s, double within_s,

@@ -348,6 +348,50 @@ ValidationResult ValidateInGroup(model::Informer& model, const model::ModelConfi
   return FinishValidation(sums);
 }
 
+/// What every rank of a run must share, one setting a line: the configuration as run and the
+/// options that decide which samples a step takes and when it validates or stops.
+std::string RunSettings(const model::ModelConfig& config, const TrainOptions& o) {
+  std::string text = model::ModelConfigToYaml(config);
+  text += "stop_at_step: " + std::to_string(o.stop_at_step) + "\n";
+  text += "resume: " + std::string(o.resume ? "true" : "false") + "\n";
+  text += "validation_samples: " + std::to_string(o.validation_samples) + "\n";
+  text += "validation_interval (option): " + std::to_string(o.validation_interval) + "\n";
+  text += "checkpoint_interval (option): " + std::to_string(o.checkpoint_interval) + "\n";
+  text += "data source: " +
+          std::string(o.data.source == DataOptions::Source::kWomd ? "womd" : "generated") + "\n";
+  for (const std::string& f : o.data.womd_files) text += "womd file: " + f + "\n";
+  text += "device: " + std::string(TrainDeviceName(o.device)) + "\n";
+  return text;
+}
+
+/// Stops every rank, before anything is written, when some rank's RunSettings differ from
+/// rank 0's; a differing rank names its first differing line.
+void CheckRanksShareSettings(const std::string& settings, ProcessGroup& group) {
+  const std::string reference = group.BroadcastBytes(settings, "the run's settings");
+  torch::Tensor differing = torch::tensor({settings == reference ? 0.0 : 1.0}, torch::kDouble);
+  group.AllReduceSum(differing, "the settings check");
+  const auto count = static_cast<long long>(differing.item<double>());
+  if (count == 0) return;
+  const std::string prefix = "train: rank " + std::to_string(group.rank()) + " of " +
+                             std::to_string(group.world_size()) + ": ";
+  if (settings == reference) {
+    throw std::invalid_argument(prefix + std::to_string(count) +
+                                " rank(s) run other settings than rank 0 (each names the "
+                                "difference): give every rank the same configuration and flags");
+  }
+  std::istringstream mine(settings), theirs(reference);
+  std::string a, b;
+  while (true) {
+    const bool more_a = static_cast<bool>(std::getline(mine, a));
+    const bool more_b = static_cast<bool>(std::getline(theirs, b));
+    if (!more_a) a = "(nothing)";
+    if (!more_b) b = "(nothing)";
+    if (a != b || (!more_a && !more_b)) break;
+  }
+  throw std::invalid_argument(prefix + "this rank's settings differ from rank 0's: '" + a +
+                              "' here, '" + b + "' on rank 0");
+}
+
 /// Stops the run when the ranks' parameters differ (they must stay bit-identical: each rank
 /// applies the same averaged gradients to the same weights).
 void CheckRanksAgree(model::Informer& model, ProcessGroup& group, std::int64_t step) {
@@ -540,6 +584,7 @@ TrainResult Train(const TrainOptions& options) {
       throw std::runtime_error(exists_message);
     }
   } else {
+    CheckRanksShareSettings(RunSettings(config, options), *group);
     // Rank 0 prepares the output directory and reads the checkpoint; every rank then starts
     // from the same bytes. The first byte says how: F fresh, R resume (the checkpoint
     // follows), E rank 0 failed (its message follows).
