@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "occplan/model/config.h"
 #include "occplan/scene/scene.h"
 
 namespace occplan::testing {
@@ -70,5 +71,10 @@ void WriteFile(const std::string& path, const std::string& contents);
 /// a trained one.
 std::string SaveFreshCheckpoint(const std::string& preset, const std::string& path,
                                 std::uint64_t seed = 5);
+
+/// A MatchInformer configuration small enough to train a few steps in a second on one thread:
+/// 6 steps of batch 2, warm-up 2, validation every 3, dropout 0.1 (it exercises the generator
+/// state on resume), seed 5. Tests change what they need.
+model::ModelConfig TinyTrainingConfig();
 
 }  // namespace occplan::testing

@@ -413,32 +413,11 @@ class Child {
 /// A MatchInformer small enough for a step in well under a second; no dropout unless asked
 /// (its masks are drawn per rank, so they differ from one process's by construction).
 model::ModelConfig TinyConfig(int batch_size, double dropout = 0.0) {
-  model::ModelConfig c;
-  c.variant = model::Variant::kMatchInformer;
-  c.d_model = 16;
-  c.heads = 2;
-  c.feedforward_width = 32;
-  c.encoder_layers = 1;
-  c.decoder_layers = 1;
+  model::ModelConfig c = testing::TinyTrainingConfig();
   c.dropout = dropout;
-  c.agent_mlp_hidden = {16};
-  c.polyline_point_widths = {16};
-  c.polyline_pooled_hidden = {16};
-  c.anchor_mlp_hidden = {16};
-  c.token_mlp_width = 32;
-  c.token_mlp_hidden = {32};
-  c.trajectory_head_hidden = {32};
-  c.mode_head_hidden = {16};
-  c.class_head_hidden = {16};
-  c.position_head_hidden = {16};
-  c.num_modes = 2;
   c.train.steps = 3;
   c.train.batch_size = batch_size;
-  c.train.lr_peak = 1e-3;
   c.train.warmup_steps = 1;
-  c.train.validation_interval = 3;
-  c.train.checkpoint_interval = 100;
-  c.train.seed = 5;
   return c;
 }
 

@@ -39,15 +39,17 @@ double ReferenceSpeed(const Scene& scene, const VehicleLimits& limits) {
   return std::clamp(desired, limits.min_speed_mps, limits.max_speed_mps);
 }
 
-/// The braking answer of a cycle that found nothing usable: status fallback with the reason.
+/// The braking answer of a cycle that found nothing usable: status fallback with the reason,
+/// braking at `deceleration_mps2` (the options' comfortable fallback deceleration by default).
 PlanResult FallbackPlan(const EgoState& start, const PlannerOptions& options,
-                        const std::string& reason) {
+                        const std::string& reason, double deceleration_mps2 = 0.0) {
   const SamplerOptions& sampler = options.sampler;
   PlanResult plan;
   plan.status = PlanStatus::kFallback;
   plan.reason = reason;
   plan.trajectory = BrakingTrajectory(
-      start, sampler.limits, options.fallback_deceleration_mps2,
+      start, sampler.limits,
+      deceleration_mps2 > 0.0 ? deceleration_mps2 : options.fallback_deceleration_mps2,
       static_cast<int>(std::lround(sampler.horizon_s / sampler.step_s)), sampler.step_s);
   plan.cost = 0.0;
   plan.cost_source = "fallback";
@@ -380,10 +382,9 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
         !VerifyTrajectory(fallback.trajectory, world, limits, ego_now.length, ego_now.width,
                           options.forbid_weight_threshold)
              .empty()) {
-      PlannerOptions emergency = options;
-      emergency.fallback_deceleration_mps2 = options.emergency_deceleration_mps2;
-      fallback = FallbackPlan(start, emergency,
-                              reason + "; the comfortable stop is not clear: emergency braking");
+      fallback = FallbackPlan(start, options,
+                              reason + "; the comfortable stop is not clear: emergency braking",
+                              options.emergency_deceleration_mps2);
     }
     fallback.load = result.load;
     fallback.sampler_status = result.sampler_status;

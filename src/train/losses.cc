@@ -395,18 +395,22 @@ LossTerms SceneInformerLoss(const model::ModelOutput& output, const torch::Tenso
   return terms;
 }
 
-LossNormalizers MatchInformerLossNormalizers(const torch::Tensor& anchor_mask,
-                                             const model::TargetBatch& targets,
-                                             const torch::Tensor& assignment,
-                                             const MatchInformerLossOptions& options) {
+namespace {
+
+/// The normalisers of a class loss that weighs assigned real anchors `assigned_weight` and the
+/// other real anchors `unassigned_weight`.
+LossNormalizers Normalizers(const torch::Tensor& anchor_mask, const model::TargetBatch& targets,
+                            const torch::Tensor& assignment, double assigned_weight,
+                            double unassigned_weight) {
   const torch::Tensor real = anchor_mask.to(torch::kCPU, torch::kBool);
   const torch::Tensor sigma = assignment.to(torch::kCPU, torch::kInt64);
   const torch::Tensor assigned = AssignedMask(sigma, real);
   const int64_t b = real.size(0), n = real.size(1);
   const auto fopts = torch::TensorOptions().dtype(torch::kFloat);
-  const torch::Tensor weight = torch::where(assigned, torch::ones({b, n}, fopts),
-                                            torch::full({b, n}, options.no_class_weight, fopts)) *
-                               real.to(torch::kFloat);
+  const torch::Tensor weight =
+      torch::where(assigned, torch::full({b, n}, assigned_weight, fopts),
+                   torch::full({b, n}, unassigned_weight, fopts)) *
+      real.to(torch::kFloat);
   LossNormalizers result;
   result.class_weight = weight.sum().item<double>();
   result.assigned_anchors = static_cast<double>(assigned.sum().item<int64_t>());
@@ -414,24 +418,21 @@ LossNormalizers MatchInformerLossNormalizers(const torch::Tensor& anchor_mask,
   return result;
 }
 
+}  // namespace
+
+LossNormalizers MatchInformerLossNormalizers(const torch::Tensor& anchor_mask,
+                                             const model::TargetBatch& targets,
+                                             const torch::Tensor& assignment,
+                                             const MatchInformerLossOptions& options) {
+  return Normalizers(anchor_mask, targets, assignment, 1.0, options.no_class_weight);
+}
+
 LossNormalizers SceneInformerLossNormalizers(const torch::Tensor& anchor_mask,
                                              const model::TargetBatch& targets,
                                              const torch::Tensor& assignment,
                                              const SceneInformerLossOptions& options) {
-  const torch::Tensor real = anchor_mask.to(torch::kCPU, torch::kBool);
-  const torch::Tensor sigma = assignment.to(torch::kCPU, torch::kInt64);
-  const torch::Tensor assigned = AssignedMask(sigma, real);
-  const int64_t b = real.size(0), n = real.size(1);
-  const auto fopts = torch::TensorOptions().dtype(torch::kFloat);
-  const torch::Tensor weight =
-      torch::where(assigned, torch::full({b, n}, options.occupied_weight, fopts),
-                   torch::full({b, n}, options.free_weight, fopts)) *
-      real.to(torch::kFloat);
-  LossNormalizers result;
-  result.class_weight = weight.sum().item<double>();
-  result.assigned_anchors = static_cast<double>(assigned.sum().item<int64_t>());
-  result.anchors_with_future = AnchorsWithFuture(assigned, sigma, targets.To(torch::kCPU));
-  return result;
+  return Normalizers(anchor_mask, targets, assignment, options.occupied_weight,
+                     options.free_weight);
 }
 
 }  // namespace occplan::train
