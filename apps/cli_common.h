@@ -63,6 +63,30 @@ inline void CheckOutputExtension(const std::string& path,
                            ")");
 }
 
+/// A `--shard I/N` flag: part I of N of a job that runs in pieces (evaluate, compare).
+struct ShardFlag {
+  int index = 0;  ///< In [0, count).
+  int count = 1;  ///< >= 1.
+};
+
+/// "I/N" with 0 <= I < N; throws std::runtime_error naming the flag otherwise.
+inline ShardFlag ParseShardFlag(const std::string& text) {
+  ShardFlag shard;
+  const std::size_t slash = text.find('/');
+  std::size_t end_index = 0, end_count = 0;
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument("no slash");
+    shard.index = std::stoi(text.substr(0, slash), &end_index);
+    shard.count = std::stoi(text.substr(slash + 1), &end_count);
+  } catch (const std::exception&) {
+    throw std::runtime_error("--shard '" + text + "' is not I/N (e.g. 0/4)");
+  }
+  if (end_index != slash || end_count != text.size() - slash - 1 || shard.count < 1 ||
+      shard.index < 0 || shard.index >= shard.count)
+    throw std::runtime_error("--shard '" + text + "' is not I/N with 0 <= I < N (e.g. 0/4)");
+  return shard;
+}
+
 inline constexpr const char* kInputHelp =
     "Scene: FILE.yaml, FILE.tfrecord (WOMD), FILE.xml (CommonRoad) or generated:LAYOUT:SEED";
 

@@ -40,6 +40,7 @@ struct CompareFlags {
   int threads = 1;
   double duration_s = 0.0;
   std::string config_path;
+  std::string shard;  ///< "I/N", or empty for the whole comparison.
   std::string out_dir;
 };
 
@@ -141,7 +142,29 @@ std::vector<std::string> WriteComparePlots(const sim::ComparisonResult& result,
   return written;
 }
 
-int RunCompare(const CompareFlags& flags, const std::string& command_line) {
+/// compare.json, .csv, .md (headed by `header`) and the plots of a whole comparison.
+void WriteCompareOutputs(const sim::ComparisonResult& result, const std::string& out_dir,
+                         const std::string& header) {
+  std::filesystem::create_directories(out_dir);
+  const std::string dir = out_dir + "/";
+  WriteFileAtomically(dir + "compare.json", sim::ComparisonToJson(result));
+  WriteFileAtomically(dir + "compare.csv", sim::ComparisonToCsv(result));
+  const std::vector<std::string> plots = WriteComparePlots(result, dir);
+  const std::size_t scenes = result.scenarios.size() / std::max<std::size_t>(1, result.rows.size());
+  std::string md = "# Planner-load comparison\n\n" + header + "\n\n" +
+                   fmt::format("{} scenes × {} predictors, deterministic episodes "
+                               "(docs/simulation.md).\n\n## Per predictor\n\n",
+                               scenes, result.rows.size()) +
+                   MarkdownTable(result.rows, false) + "\n## Per scenario\n\n" +
+                   MarkdownTable(result.scenarios, true);
+  WriteFileAtomically(dir + "compare.md", md);
+  std::fputs(MarkdownTable(result.rows, false).c_str(), stdout);
+  std::printf("wrote %scompare.json, compare.csv, compare.md and %zu plots\n", dir.c_str(),
+              plots.size());
+}
+
+int RunCompare(const CompareFlags& flags, const std::string& settings,
+               const std::string& command_line) {
   if (flags.out_dir.empty()) throw std::runtime_error("--out DIR is required");
   if (flags.scenarios.empty() && flags.generated <= 0)
     throw std::runtime_error("nothing to compare: give --scenarios DIR|FILES and/or --generated N");
@@ -178,6 +201,11 @@ int RunCompare(const CompareFlags& flags, const std::string& command_line) {
   options.simulation.cycle.planner = config.planner;
   options.simulation.duration_s = flags.duration_s;
   options.threads = flags.threads;
+  options.settings_label = settings;
+  if (!flags.shard.empty()) {
+    const ShardFlag shard = ParseShardFlag(flags.shard);
+    options.shard = {shard.index, shard.count};
+  }
 
   std::vector<sim::ComparisonScene> scenes = LoadScenarioScenes(flags.scenarios);
   for (int i = 0; i < flags.generated; ++i) {
@@ -199,35 +227,30 @@ int RunCompare(const CompareFlags& flags, const std::string& command_line) {
                  tty ? "" : "\n");
     std::fflush(stderr);
   };
-  sim::ComparisonResult result;
+  sim::PartialComparison partial;
   try {
     // One LibTorch thread per worker: the learned predictors' sums, and so the episodes, are
     // then the same on any machine (docs/simulation.md).
     model::SetComputeThreads(1);
-    result = sim::Compare(scenes, options);
+    partial = sim::ComparePartial(scenes, options);
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(e.what());
   }
   if (tty) std::fprintf(stderr, "\n");
+  if (!flags.shard.empty()) {
+    // One shard: its episodes only; `occplan merge` makes the tables.
+    std::filesystem::create_directories(flags.out_dir);
+    const std::string path = flags.out_dir + "/partial.json";
+    WriteFileAtomically(path, sim::PartialComparisonToJson(partial));
+    std::printf("wrote %s (shard %d/%d: %zu episodes); combine the shards with occplan merge\n",
+                path.c_str(), partial.shard.index, partial.shard.count, partial.episodes.size());
+    return 0;
+  }
+  const sim::ComparisonResult result = sim::MergeComparisons({partial});
 
-  std::filesystem::create_directories(flags.out_dir);
-  const std::string dir = flags.out_dir + "/";
-  WriteFileAtomically(dir + "compare.json", sim::ComparisonToJson(result));
-  WriteFileAtomically(dir + "compare.csv", sim::ComparisonToCsv(result));
-  const std::vector<std::string> plots = WriteComparePlots(result, dir);
-  std::string md = "# Planner-load comparison\n\nCommand: `" + command_line + "`\n\n" +
-                   fmt::format("{} scenes × {} predictors, occlusion level {}, deterministic "
-                               "episodes (docs/simulation.md).\n\n## Per predictor\n\n",
-                               scenes.size(), options.predictors.size(), flags.occlusion_level) +
-                   MarkdownTable(result.rows, false) + "\n## Per scenario\n\n" +
-                   MarkdownTable(result.scenarios, true);
-  WriteFileAtomically(dir + "compare.md", md);
-  std::fputs(MarkdownTable(result.rows, false).c_str(), stdout);
-  std::printf("wrote %scompare.json, compare.csv, compare.md and %zu plots\n", dir.c_str(),
-              plots.size());
+  WriteCompareOutputs(result, flags.out_dir, "Command: `" + command_line + "`");
   return 0;
 }
-
 }  // namespace
 
 CLI::App* AddCompareCommand(CLI::App& app, std::function<int()>* handler) {
@@ -254,23 +277,46 @@ CLI::App* AddCompareCommand(CLI::App& app, std::function<int()>* handler) {
                   "Seconds per episode (0: the whole logged future)")
       ->capture_default_str();
   cmd->add_option("--config", flags->config_path, "Planner configuration YAML");
+  cmd->add_option("--shard", flags->shard,
+                  "Run shard I of N only (scene k belongs to shard k mod N, with every "
+                  "predictor) and write DIR/partial.json for occplan merge");
   cmd->add_option("--out", flags->out_dir, "Output directory (compare.json, .csv, .md, plots)")
       ->required();
-  cmd->callback([flags, handler, cmd] {
-    std::string line = "occplan compare";
-    for (const std::string& s : flags->scenarios) line += " --scenarios " + s;
+  cmd->callback([flags, handler] {
+    // The settings: every flag that changes the episodes (what shards must share).
+    std::string settings = "occplan compare";
+    for (const std::string& s : flags->scenarios) settings += " --scenarios " + s;
     if (flags->generated > 0)
-      line += fmt::format(" --generated {} --seed {}", flags->generated, flags->seed);
-    line += " --predictors " + flags->predictors +
-            fmt::format(" --occlusion-level {} --threads {}", flags->occlusion_level,
-                        flags->threads);
-    if (flags->duration_s > 0) line += fmt::format(" --duration {}", flags->duration_s);
-    if (!flags->config_path.empty()) line += " --config " + flags->config_path;
+      settings += fmt::format(" --generated {} --seed {}", flags->generated, flags->seed);
+    settings += " --predictors " + flags->predictors;
+    if (flags->models_dir != "models") settings += " --models " + flags->models_dir;
+    settings += fmt::format(" --occlusion-level {}", flags->occlusion_level);
+    if (flags->duration_s > 0) settings += fmt::format(" --duration {}", flags->duration_s);
+    if (!flags->config_path.empty()) settings += " --config " + flags->config_path;
+    std::string line = settings + fmt::format(" --threads {}", flags->threads);
+    if (!flags->shard.empty()) line += " --shard " + flags->shard;
     line += " --out " + flags->out_dir;
-    (void)cmd;
-    *handler = [flags, line] { return RunCompare(*flags, line); };
+    *handler = [flags, settings, line] { return RunCompare(*flags, settings, line); };
   });
   return cmd;
+}
+
+int WriteMergedComparison(const std::vector<std::string>& paths,
+                          const std::vector<std::string>& texts, const std::string& out_dir,
+                          const std::string& command_line) {
+  std::vector<sim::PartialComparison> parts;
+  sim::ComparisonResult result;
+  try {
+    for (std::size_t i = 0; i < paths.size(); ++i)
+      parts.push_back(sim::PartialComparisonFromJson(texts[i], paths[i]));
+    result = sim::MergeComparisons(parts);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(e.what());
+  }
+  WriteCompareOutputs(result, out_dir,
+                      fmt::format("Command: `{}`\n\nMerged from {} shards of `{}`.", command_line,
+                                  parts.front().shard.count, parts.front().settings));
+  return 0;
 }
 
 }  // namespace occplan::cli

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_common.h"
 #include "occplan/eval/evaluator.h"
 #include "occplan/model/informer.h"
 #include "occplan/render/chart.h"
@@ -40,24 +41,6 @@ std::string ResultsCsv(const eval::EvaluationResult& r);
 std::string ResultsMarkdown(const eval::EvaluationResult& r, const EvaluateFlags& f);
 std::vector<std::string> WritePlots(const eval::EvaluationResult& r, double threshold,
                                     const std::string& dir);
-
-/// "I/N" with 0 <= I < N as a shard; throws std::runtime_error naming the flag otherwise.
-eval::EvaluationShard ParseShard(const std::string& text) {
-  eval::EvaluationShard shard;
-  const std::size_t slash = text.find('/');
-  std::size_t end_index = 0, end_count = 0;
-  try {
-    if (slash == std::string::npos) throw std::invalid_argument("no slash");
-    shard.index = std::stoi(text.substr(0, slash), &end_index);
-    shard.count = std::stoi(text.substr(slash + 1), &end_count);
-  } catch (const std::exception&) {
-    throw std::runtime_error("--shard '" + text + "' is not I/N (e.g. 0/4)");
-  }
-  if (end_index != slash || end_count != text.size() - slash - 1 || shard.count < 1 ||
-      shard.index < 0 || shard.index >= shard.count)
-    throw std::runtime_error("--shard '" + text + "' is not I/N with 0 <= I < N (e.g. 0/4)");
-  return shard;
-}
 
 std::string DataLabel(const std::vector<std::string>& womd) {
   if (womd.empty()) return "generated";
@@ -261,7 +244,10 @@ int RunEvaluate(const EvaluateFlags& flags) {
     options.data.womd_files = flags.womd;
   }
   options.data_label = DataLabel(flags.womd);
-  if (!flags.shard.empty()) options.shard = ParseShard(flags.shard);
+  if (!flags.shard.empty()) {
+    const ShardFlag shard = ParseShardFlag(flags.shard);
+    options.shard = {shard.index, shard.count};
+  }
   model::TuneAllocatorForModel();
   const bool tty = isatty(fileno(stderr)) != 0;
   const auto start = std::chrono::steady_clock::now();
@@ -341,55 +327,31 @@ CLI::App* AddEvaluateCommand(CLI::App& app, std::function<int()>* handler) {
   return cmd;
 }
 
-CLI::App* AddMergeCommand(CLI::App& app, std::function<int()>* handler) {
-  auto inputs = std::make_shared<std::vector<std::string>>();
-  auto out_dir = std::make_shared<std::string>();
-  CLI::App* cmd = app.add_subcommand(
-      "merge", "Combine the shards of an evaluation (occplan evaluate --shard I/N) into exactly "
-               "the results one run gives");
-  cmd->add_option("PARTS", *inputs, "Shard output directories (holding partial.json) or files")
-      ->required();
-  cmd->add_option("--out", *out_dir, "Output directory")->required();
-  cmd->callback([inputs, out_dir, handler] {
-    *handler = [inputs, out_dir] {
-      std::vector<eval::PartialEvaluation> parts;
-      std::string command = "occplan merge";
-      for (const std::string& input : *inputs) {
-        command += " " + input;
-        const std::string path =
-            std::filesystem::is_directory(input) ? input + "/partial.json" : input;
-        std::ifstream file(path, std::ios::binary);
-        if (!file) throw std::runtime_error(path + ": cannot be read");
-        std::stringstream text;
-        text << file.rdbuf();
-        try {
-          parts.push_back(eval::PartialEvaluationFromJson(text.str(), path));
-        } catch (const std::invalid_argument& e) {
-          throw std::runtime_error(e.what());
-        }
-      }
-      eval::EvaluationResult result;
-      try {
-        result = eval::MergeEvaluations(parts);
-      } catch (const std::invalid_argument& e) {
-        throw std::runtime_error(e.what());
-      }
-      EvaluateFlags flags;
-      flags.command_line = command + " --out " + *out_dir;
-      flags.out_dir = *out_dir;
-      flags.samples = parts.front().samples;
-      flags.threshold = parts.front().threshold;
-      flags.levels = parts.front().levels;
-      flags.split = parts.front().split;
-      if (parts.front().data_label != "generated") {
-        std::stringstream labels(parts.front().data_label);
-        for (std::string w; std::getline(labels, w, ',');) flags.womd.push_back(w);
-      }
-      WriteResults(result, flags);
-      return 0;
-    };
-  });
-  return cmd;
+int WriteMergedEvaluation(const std::vector<std::string>& paths,
+                          const std::vector<std::string>& texts, const std::string& out_dir,
+                          const std::string& command_line) {
+  std::vector<eval::PartialEvaluation> parts;
+  eval::EvaluationResult result;
+  try {
+    for (std::size_t i = 0; i < paths.size(); ++i)
+      parts.push_back(eval::PartialEvaluationFromJson(texts[i], paths[i]));
+    result = eval::MergeEvaluations(parts);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(e.what());
+  }
+  EvaluateFlags flags;
+  flags.command_line = command_line;
+  flags.out_dir = out_dir;
+  flags.samples = parts.front().samples;
+  flags.threshold = parts.front().threshold;
+  flags.levels = parts.front().levels;
+  flags.split = parts.front().split;
+  if (parts.front().data_label != "generated") {
+    std::stringstream labels(parts.front().data_label);
+    for (std::string w; std::getline(labels, w, ',');) flags.womd.push_back(w);
+  }
+  WriteResults(result, flags);
+  return 0;
 }
 
 }  // namespace occplan::cli

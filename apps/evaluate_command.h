@@ -4,6 +4,8 @@
 #include <CLI/CLI.hpp>
 
 #include <functional>
+#include <string>
+#include <vector>
 
 namespace occplan::cli {
 
@@ -15,10 +17,11 @@ namespace occplan::cli {
 /// With --shard I/N it evaluates that shard only and writes DIR/partial.json.
 CLI::App* AddEvaluateCommand(CLI::App& app, std::function<int()>* handler);
 
-/// Adds the `merge` subcommand:
-///   occplan merge PART... --out DIR
-/// PART: a shard's output directory (its partial.json) or the file. Writes what `evaluate`
-/// would have written for the whole evaluation, identical to it.
-CLI::App* AddMergeCommand(CLI::App& app, std::function<int()>* handler);
+/// `occplan merge` of evaluation shards: reads every part (`texts[i]` read from `paths[i]`),
+/// merges them and writes what `evaluate` would have written for the whole evaluation,
+/// identical to it, into `out_dir`. Throws std::runtime_error naming the part for bad parts.
+int WriteMergedEvaluation(const std::vector<std::string>& paths,
+                          const std::vector<std::string>& texts, const std::string& out_dir,
+                          const std::string& command_line);
 
 }  // namespace occplan::cli

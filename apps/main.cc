@@ -20,6 +20,7 @@
 #include "occplan/womd/tfrecord.h"
 #include "cli_common.h"
 #include "evaluate_command.h"
+#include "merge_command.h"
 #include "plan_command.h"
 #include "plan_picture.h"
 #include "run_closed_loop.h"

@@ -221,7 +221,7 @@ TEST(EvaluateCliTest, ShardsAndMergeWriteTheWholeRunsRows) {
   EXPECT_FALSE(std::filesystem::exists(dir + "/bad"));
   r = testing::RunCli({"merge", dir + "/whole/results.json", "--out", dir + "/m2"});
   EXPECT_NE(r.exit_code, 0);
-  EXPECT_THAT(r.err, HasSubstr("not an occplan partial evaluation"));
+  EXPECT_THAT(r.err, HasSubstr("not a partial result of occplan evaluate or compare"));
 }
 
 TEST(EvaluateCliTest, WritesTheDocumentedFilesAndRefusesBadLevels) {

@@ -100,6 +100,158 @@ TEST(CompareTest, BadOptionsThrow) {
   EXPECT_THROW(Compare({}, NoneAndOracle(1)), std::invalid_argument);
 }
 
+/// compare.json with the measured times (planning, prediction) taken out: what two runs of
+/// the same episodes share.
+nlohmann::json WithoutTimes(const std::string& compare_json) {
+  nlohmann::json j = nlohmann::json::parse(compare_json);
+  for (const char* table : {"rows", "scenarios", "episodes"})
+    for (nlohmann::json& row : j[table])
+      for (const char* key : {"planning_ms_median", "planning_ms_p95", "prediction_ms_median"})
+        row.erase(key);
+  return j;
+}
+
+ComparisonOptions Shard(ComparisonOptions options, int index, int count) {
+  options.shard = {index, count};
+  options.settings_label = "two predictors, 0.6 s";
+  return options;
+}
+
+TEST(CompareShardTest, ShardsInAnyOrderThroughJsonMergeIntoTheWholeComparison) {
+  std::vector<ComparisonScene> scenes = TwoScenes();
+  scenes.push_back({"gen-6", GenerateScene(GeneratorOptions{}, 6), std::nullopt});
+  ComparisonOptions options = NoneAndOracle(1);
+  options.simulation.duration_s = 0.6;
+  const ComparisonResult whole = Compare(scenes, Shard(options, 0, 1));
+
+  // A whole run is the merge of its one part, so the part through JSON gives it bit for bit,
+  // measured times included.
+  const PartialComparison one_part = ComparePartial(scenes, Shard(options, 0, 1));
+  const PartialComparison read_back =
+      PartialComparisonFromJson(PartialComparisonToJson(one_part), "whole.json");
+  EXPECT_EQ(ComparisonToJson(MergeComparisons({read_back})),
+            ComparisonToJson(MergeComparisons({one_part})));
+  EXPECT_EQ(ComparisonToCsv(MergeComparisons({read_back})),
+            ComparisonToCsv(MergeComparisons({one_part})));
+
+  // Two shards (scenes 0 and 2, and scene 1), merged in reverse order through JSON: the same
+  // episodes, so every figure but the measured times equals the whole run's.
+  const PartialComparison first = ComparePartial(scenes, Shard(options, 0, 2));
+  const PartialComparison second = ComparePartial(scenes, Shard(options, 1, 2));
+  EXPECT_EQ(first.episodes.size(), 4u);
+  EXPECT_EQ(second.episodes.size(), 2u);
+  const ComparisonResult merged =
+      MergeComparisons({PartialComparisonFromJson(PartialComparisonToJson(second), "1.json"),
+                        PartialComparisonFromJson(PartialComparisonToJson(first), "0.json")});
+  EXPECT_EQ(WithoutTimes(ComparisonToJson(merged)), WithoutTimes(ComparisonToJson(whole)));
+  ASSERT_EQ(merged.rows.size(), 2u);
+  EXPECT_EQ(merged.rows[1].cycles, whole.rows[1].cycles);
+  EXPECT_GT(merged.rows[1].hidden_hypotheses_mean, 0.0);
+  // More shards than scenes: the empty shard merges too.
+  std::vector<PartialComparison> four;
+  for (int i = 0; i < 4; ++i) four.push_back(ComparePartial(scenes, Shard(options, i, 4)));
+  EXPECT_TRUE(four[3].episodes.empty());
+  EXPECT_EQ(WithoutTimes(ComparisonToJson(MergeComparisons(four))),
+            WithoutTimes(ComparisonToJson(whole)));
+}
+
+TEST(CompareShardTest, MergeRefusesPartsThatDoNotMakeOneComparison) {
+  const std::vector<ComparisonScene> scenes = TwoScenes();
+  ComparisonOptions options = NoneAndOracle(1);
+  options.simulation.duration_s = 0.2;
+  const PartialComparison a = ComparePartial(scenes, Shard(options, 0, 2));
+  const PartialComparison b = ComparePartial(scenes, Shard(options, 1, 2));
+  auto refuses = [](const std::vector<PartialComparison>& parts, const std::string& text) {
+    try {
+      MergeComparisons(parts);
+      ADD_FAILURE() << "merged; expected: " << text;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_THAT(e.what(), HasSubstr(text));
+    }
+  };
+  refuses({}, "no partial comparison");
+  refuses({a}, "shard 1/2 is missing");
+  refuses({a, a}, "is given twice");
+  PartialComparison other = b;
+  other.settings = "other";
+  refuses({a, other}, "other settings");
+  other = b;
+  other.predictors = {"none"};
+  refuses({a, other}, "other predictors");
+  other = b;
+  other.scenes[0] = "renamed";
+  refuses({a, other}, "other scenes");
+  other = b;
+  other.shard.count = 3;
+  refuses({a, other}, "not one of 2 shards");
+  other = b;
+  other.episodes.pop_back();
+  refuses({a, other}, "lacks the episode of gen-5 with oracle");
+  other = b;
+  other.episodes.push_back(b.episodes.front());
+  refuses({a, other}, "1 episodes outside its part");
+  EXPECT_THROW(ComparePartial(scenes, Shard(options, 2, 2)), std::invalid_argument);
+  EXPECT_THROW(Compare(scenes, Shard(options, 0, 2)), std::invalid_argument);
+
+  // The reader names the file and what is wrong.
+  auto unreadable = [](const std::string& text, const std::string& what) {
+    try {
+      PartialComparisonFromJson(text, "part.json");
+      ADD_FAILURE() << "read; expected: " << what;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_THAT(e.what(), HasSubstr("part.json: " + what));
+    }
+  };
+  unreadable("{", "not JSON");
+  unreadable(R"({"kind": "occplan partial evaluation"})", "not an occplan partial comparison");
+  nlohmann::json j = nlohmann::json::parse(PartialComparisonToJson(b));
+  j["episodes"][0]["cycles"][0].erase(0);
+  unreadable(j.dump(), ".episodes[0].cycles[0] does not hold one value per cycle column");
+  j = nlohmann::json::parse(PartialComparisonToJson(b));
+  j["episodes"][1].erase("progress_m");
+  unreadable(j.dump(), ".episodes[1].progress_m is missing");
+  j = nlohmann::json::parse(PartialComparisonToJson(b));
+  j["shard"]["index"] = 5;
+  unreadable(j.dump(), ".shard is not I/N");
+}
+
+TEST(CompareShardTest, CliShardsMergeIntoTheWholeRunsTables) {
+  const std::string dir = ::testing::TempDir() + "/compare-shards";
+  std::filesystem::remove_all(dir);
+  auto run = [&](std::vector<std::string> extra, const std::string& seed = "5") {
+    std::vector<std::string> args = {"compare", "--generated", "3", "--seed", seed,
+                                     "--predictors", "none", "--duration", "0.4"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const testing::CliResult r = testing::RunCli(args);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+  };
+  run({"--out", dir + "/whole"});
+  run({"--shard", "0/2", "--out", dir + "/s0"});
+  run({"--shard", "1/2", "--out", dir + "/s1"});
+  EXPECT_TRUE(std::filesystem::exists(dir + "/s0/partial.json"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/s0/compare.json"));
+  const testing::CliResult merge =
+      testing::RunCli({"merge", dir + "/s1", dir + "/s0/partial.json", "--out", dir + "/merged"});
+  ASSERT_EQ(merge.exit_code, 0) << merge.err;
+  EXPECT_EQ(WithoutTimes(testing::ReadFile(dir + "/merged/compare.json")),
+            WithoutTimes(testing::ReadFile(dir + "/whole/compare.json")));
+  EXPECT_THAT(testing::ReadFile(dir + "/merged/compare.md"), HasSubstr("Merged from 2 shards"));
+  // A shard of another comparison is refused, naming it.
+  run({"--shard", "1/2", "--out", dir + "/other"}, "6");
+  const std::string out = dir + "/refused";
+  testing::ExpectOneLineErrorsAndNoOutput(
+      {"merge", "--out", out},
+      {{{dir + "/s0", dir + "/other"}, "other scenes"},
+       {{dir + "/s0"}, "shard 1/2 is missing"},
+       {{dir + "/s0", dir + "/whole/compare.json"}, "not a partial result"}},
+      out);
+  testing::ExpectOneLineErrorsAndNoOutput({"compare", "--out", out},
+                                          {{{"--generated", "1", "--predictors", "none",
+                                             "--shard", "2/2"},
+                                            "--shard '2/2'"}},
+                                          out);
+}
+
 TEST(CompareCommandTest, WritesTablesAndPlotsAndRefusesBadFlags) {
   const std::string dir = ::testing::TempDir() + "/compare";
   std::filesystem::remove_all(dir);

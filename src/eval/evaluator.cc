@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "occplan/model/informer.h"
+#include "occplan/scene/json_fields.h"
 #include "occplan/train/checkpoint.h"
 #include "occplan/train/losses.h"
 
@@ -378,25 +379,9 @@ using Json = nlohmann::json;
 
 Json ConfusionJson(const Confusion& c) { return Json::array({c.tp, c.fp, c.fn, c.tn}); }
 
-[[noreturn]] void Bad(const std::string& source, const std::string& what) {
-  throw std::invalid_argument(source + ": " + what);
-}
-
-const Json& Field(const Json& j, const char* key, const std::string& source,
-                  const std::string& path) {
-  if (!j.is_object() || !j.contains(key)) Bad(source, path + "." + key + " is missing");
-  return j.at(key);
-}
-
-template <typename T>
-T Get(const Json& j, const char* key, const std::string& source, const std::string& path) {
-  const Json& v = Field(j, key, source, path);
-  try {
-    return v.get<T>();
-  } catch (const std::exception&) {
-    Bad(source, path + "." + key + " has the wrong type");
-  }
-}
+using json_fields::Bad;
+using json_fields::Field;
+using json_fields::Get;
 
 Confusion ConfusionFrom(const Json& j, const std::string& source, const std::string& path) {
   if (!j.is_array() || j.size() != 4) Bad(source, path + " is not [tp, fp, fn, tn]");

@@ -13,6 +13,8 @@
 #include <thread>
 #include <vector>
 
+#include "occplan/scene/json_fields.h"
+
 namespace occplan::sim {
 namespace {
 
@@ -112,15 +114,53 @@ nlohmann::ordered_json RowJson(const ComparisonRow& r) {
   return j;
 }
 
+/// The figures of an episode a comparison keeps (PartialComparison::episodes): no trajectory,
+/// and of each cycle what the rows are made of.
+EpisodeResult KeptFigures(EpisodeResult episode) {
+  episode.trajectory = {};
+  for (EpisodeCycle& c : episode.cycles) {
+    EpisodeCycle kept;
+    kept.status = c.status;
+    kept.planning_ms = c.planning_ms;
+    kept.load.hypotheses = c.load.hypotheses;
+    kept.load.hidden_hypotheses = c.load.hidden_hypotheses;
+    kept.load.trajectories = c.load.trajectories;
+    kept.load.collision_objects = c.load.collision_objects;
+    kept.load.collision_checks = c.load.collision_checks;
+    kept.load.prediction_ms = c.load.prediction_ms;
+    c = std::move(kept);
+  }
+  return episode;
+}
+
+using Json = nlohmann::ordered_json;
+using json_fields::Bad;
+using json_fields::Field;
+using json_fields::Get;
+
+constexpr const char* kPartialKind = "occplan partial comparison";
+/// The columns of a partial comparison's per-cycle rows.
+const std::vector<std::string> kCycleColumns = {
+    "fallback",         "hypotheses",       "hidden_hypotheses", "trajectories",
+    "collision_objects", "collision_checks", "planning_ms",       "prediction_ms"};
+
+/// +inf (no agent was ever valid) as null.
+Json FiniteOrNull(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+
 }  // namespace
 
-ComparisonResult Compare(const std::vector<ComparisonScene>& scenes,
-                         const ComparisonOptions& options) {
+PartialComparison ComparePartial(const std::vector<ComparisonScene>& scenes,
+                                 const ComparisonOptions& options) {
   if (scenes.empty()) throw std::invalid_argument("Compare: no scenes");
   if (options.predictors.empty()) throw std::invalid_argument("Compare: no predictors");
   if (options.threads < 1)
     throw std::invalid_argument("ComparisonOptions.threads = " + std::to_string(options.threads) +
                                 ": must be >= 1");
+  if (options.shard.count < 1 || options.shard.index < 0 ||
+      options.shard.index >= options.shard.count)
+    throw std::invalid_argument("ComparisonOptions.shard = " + std::to_string(options.shard.index) +
+                                "/" + std::to_string(options.shard.count) +
+                                ": must be I/N with 0 <= I < N");
   const std::vector<std::string> known = HypothesisPredictorNames();
   for (const std::string& p : options.predictors) {
     if (std::find(known.begin(), known.end(), p) == known.end())
@@ -136,17 +176,27 @@ ComparisonResult Compare(const std::vector<ComparisonScene>& scenes,
     }
   }
 
-  // Every episode, scenario-major; each worker takes the next index and writes its own slot.
-  const int total = static_cast<int>(scenes.size() * options.predictors.size());
-  ComparisonResult result;
-  result.episodes.resize(total);
+  PartialComparison partial;
+  partial.predictors = options.predictors;
+  for (const ComparisonScene& s : scenes) partial.scenes.push_back(s.name);
+  partial.settings = options.settings_label;
+  partial.shard = options.shard;
+  std::vector<std::size_t> mine;  // This shard's scenes.
+  for (std::size_t k = 0; k < scenes.size(); ++k)
+    if (static_cast<int>(k % options.shard.count) == options.shard.index) mine.push_back(k);
+
+  // Every episode of the shard, scenario-major; each worker takes the next index and writes
+  // its own slot.
+  const std::size_t num_predictors = options.predictors.size();
+  const int total = static_cast<int>(mine.size() * num_predictors);
+  partial.episodes.resize(total);
   std::atomic<int> next{0}, done{0};
   std::mutex failure_mutex, progress_mutex;
   std::string failure;
   auto work = [&] {
     for (int i = next++; i < total; i = next++) {
-      const ComparisonScene& scene = scenes[i / options.predictors.size()];
-      const std::string& predictor = options.predictors[i % options.predictors.size()];
+      const ComparisonScene& scene = scenes[mine[i / num_predictors]];
+      const std::string& predictor = options.predictors[i % num_predictors];
       try {
         SimulationOptions simulation = options.simulation;
         simulation.cycle.predictor = predictor;
@@ -155,10 +205,10 @@ ComparisonResult Compare(const std::vector<ComparisonScene>& scenes,
           simulation.cycle.predictor_options.checkpoint = checkpoint->second;
         simulation.keep_cycles = false;
         simulation.progress = nullptr;
-        ComparisonEpisode& episode = result.episodes[i];
+        ComparisonEpisode& episode = partial.episodes[i];
         episode.scenario = scene.name;
         episode.predictor = predictor;
-        episode.result = SimulateEpisode(scene.scene, simulation);
+        episode.result = KeptFigures(SimulateEpisode(scene.scene, simulation));
         if (scene.expectations) {
           episode.broken = CheckExpectations(*scene.expectations, episode.result);
           const auto& only = scene.expectations->predictors;
@@ -182,19 +232,81 @@ ComparisonResult Compare(const std::vector<ComparisonScene>& scenes,
   work();
   for (std::thread& w : workers) w.join();
   if (!failure.empty()) throw std::runtime_error(failure);
+  return partial;
+}
 
-  for (const std::string& p : options.predictors) {
+ComparisonResult Compare(const std::vector<ComparisonScene>& scenes,
+                         const ComparisonOptions& options) {
+  if (options.shard.count != 1)
+    throw std::invalid_argument("Compare: the shard " + std::to_string(options.shard.index) + "/" +
+                                std::to_string(options.shard.count) +
+                                " is a part (ComparePartial), not the whole comparison");
+  return MergeComparisons({ComparePartial(scenes, options)});
+}
+
+ComparisonResult MergeComparisons(const std::vector<PartialComparison>& parts) {
+  if (parts.empty()) throw std::invalid_argument("merge: no partial comparison given");
+  const PartialComparison& first = parts.front();
+  const int count = first.shard.count;
+  std::vector<const PartialComparison*> by_shard(static_cast<std::size_t>(std::max(count, 0)),
+                                                 nullptr);
+  for (std::size_t p = 0; p < parts.size(); ++p) {
+    const PartialComparison& part = parts[p];
+    const std::string which = "merge: part " + std::to_string(p + 1) + " (shard " +
+                              std::to_string(part.shard.index) + "/" +
+                              std::to_string(part.shard.count) + ")";
+    if (part.predictors != first.predictors)
+      throw std::invalid_argument(which + " ran other predictors");
+    if (part.scenes != first.scenes) throw std::invalid_argument(which + " has other scenes");
+    if (part.settings != first.settings)
+      throw std::invalid_argument(which + " has other settings (" + part.settings + ")");
+    if (part.shard.count != count || part.shard.index < 0 || part.shard.index >= count)
+      throw std::invalid_argument(which + " is not one of " + std::to_string(count) + " shards");
+    if (by_shard[part.shard.index]) throw std::invalid_argument(which + " is given twice");
+    by_shard[part.shard.index] = &part;
+  }
+  for (int i = 0; i < count; ++i)
+    if (!by_shard[i])
+      throw std::invalid_argument("merge: shard " + std::to_string(i) + "/" +
+                                  std::to_string(count) + " is missing");
+
+  // Each part holds its scenes in order × every predictor; put them back scenario-major.
+  const std::size_t num_predictors = first.predictors.size();
+  std::vector<std::size_t> taken(count, 0);
+  ComparisonResult result;
+  for (std::size_t k = 0; k < first.scenes.size(); ++k) {
+    const int shard = static_cast<int>(k % count);
+    const PartialComparison& part = *by_shard[shard];
+    for (std::size_t p = 0; p < num_predictors; ++p) {
+      const std::size_t at = taken[shard]++;
+      if (at >= part.episodes.size() || part.episodes[at].scenario != first.scenes[k] ||
+          part.episodes[at].predictor != first.predictors[p])
+        throw std::invalid_argument("merge: shard " + std::to_string(shard) + "/" +
+                                    std::to_string(count) + " lacks the episode of " +
+                                    first.scenes[k] + " with " + first.predictors[p] +
+                                    " in its place");
+      result.episodes.push_back(part.episodes[at]);
+    }
+  }
+  for (int i = 0; i < count; ++i)
+    if (taken[i] != by_shard[i]->episodes.size())
+      throw std::invalid_argument("merge: shard " + std::to_string(i) + "/" +
+                                  std::to_string(count) + " holds " +
+                                  std::to_string(by_shard[i]->episodes.size() - taken[i]) +
+                                  " episodes outside its part");
+
+  for (const std::string& p : first.predictors) {
     std::vector<const ComparisonEpisode*> group;
     for (const ComparisonEpisode& e : result.episodes)
       if (e.predictor == p) group.push_back(&e);
     result.rows.push_back(Summarise(p, "", group));
   }
-  for (const ComparisonScene& s : scenes)
-    for (const std::string& p : options.predictors) {
+  for (const std::string& s : first.scenes)
+    for (const std::string& p : first.predictors) {
       std::vector<const ComparisonEpisode*> group;
       for (const ComparisonEpisode& e : result.episodes)
-        if (e.predictor == p && e.scenario == s.name) group.push_back(&e);
-      result.scenarios.push_back(Summarise(p, s.name, group));
+        if (e.predictor == p && e.scenario == s) group.push_back(&e);
+      result.scenarios.push_back(Summarise(p, s, group));
     }
   return result;
 }
@@ -223,6 +335,141 @@ std::string ComparisonToJson(const ComparisonResult& result) {
                                                  : nlohmann::ordered_json(nullptr)}});
   }
   return j.dump(1) + "\n";
+}
+
+std::string PartialComparisonToJson(const PartialComparison& p) {
+  Json j;
+  j["kind"] = kPartialKind;
+  j["predictors"] = p.predictors;
+  j["scenes"] = p.scenes;
+  j["settings"] = p.settings;
+  j["shard"] = {{"index", p.shard.index}, {"count", p.shard.count}};
+  j["cycle_columns"] = kCycleColumns;
+  j["episodes"] = Json::array();
+  for (const ComparisonEpisode& e : p.episodes) {
+    const EpisodeResult& r = e.result;
+    Json cycles = Json::array();
+    for (const EpisodeCycle& c : r.cycles)
+      cycles.push_back(Json::array({c.status == planners::PlanStatus::kFallback ? 1 : 0,
+                                    c.load.hypotheses, c.load.hidden_hypotheses,
+                                    c.load.trajectories, c.load.collision_objects,
+                                    c.load.collision_checks, c.planning_ms,
+                                    c.load.prediction_ms}));
+    j["episodes"].push_back({{"scenario", e.scenario},
+                             {"predictor", e.predictor},
+                             {"expectations_checked", e.expectations_checked},
+                             {"broken", e.broken},
+                             {"scenario_id", r.scenario_id},
+                             {"result_predictor", r.predictor},
+                             {"collision", r.collision},
+                             {"collision_time_s", r.collision_time_s},
+                             {"collision_agent_id", r.collision_agent_id},
+                             {"collision_agent_type", r.collision_agent_type},
+                             {"collision_agent_hidden", r.collision_agent_hidden},
+                             {"min_distance_m", FiniteOrNull(r.min_distance_m)},
+                             {"min_distance_agent_id", r.min_distance_agent_id},
+                             {"progress_m", r.progress_m},
+                             {"time_to_goal_s", r.time_to_goal_s},
+                             {"duration_s", r.duration_s},
+                             {"mean_speed_mps", r.mean_speed_mps},
+                             {"max_deceleration_mps2", r.max_deceleration_mps2},
+                             {"max_jerk_mps3", r.max_jerk_mps3},
+                             {"planning_ms_median", r.planning_ms_median},
+                             {"planning_ms_p95", r.planning_ms_p95},
+                             {"planning_ms_max", r.planning_ms_max},
+                             {"prediction_ms_median", r.prediction_ms_median},
+                             {"fallback_rate", r.fallback_rate},
+                             {"end_reason", r.end_reason},
+                             {"cycles", cycles}});
+  }
+  return j.dump() + "\n";
+}
+
+PartialComparison PartialComparisonFromJson(const std::string& text, const std::string& source) {
+  Json j;
+  try {
+    j = Json::parse(text);
+  } catch (const std::exception& e) {
+    Bad(source, std::string("not JSON (") + e.what() + ")");
+  }
+  if (!j.is_object() || j.value("kind", std::string()) != kPartialKind)
+    Bad(source, "not an occplan partial comparison (kind is missing or other)");
+  PartialComparison p;
+  p.predictors = Get<std::vector<std::string>>(j, "predictors", source, "");
+  p.scenes = Get<std::vector<std::string>>(j, "scenes", source, "");
+  if (p.predictors.empty() || p.scenes.empty())
+    Bad(source, ".predictors and .scenes must not be empty");
+  p.settings = Get<std::string>(j, "settings", source, "");
+  const Json& shard = Field(j, "shard", source, "");
+  p.shard.index = Get<int>(shard, "index", source, ".shard");
+  p.shard.count = Get<int>(shard, "count", source, ".shard");
+  if (p.shard.count < 1 || p.shard.index < 0 || p.shard.index >= p.shard.count)
+    Bad(source, ".shard is not I/N with 0 <= I < N");
+  if (Get<std::vector<std::string>>(j, "cycle_columns", source, "") != kCycleColumns)
+    Bad(source, ".cycle_columns are not " + Json(kCycleColumns).dump());
+  const Json& episodes = Field(j, "episodes", source, "");
+  if (!episodes.is_array()) Bad(source, ".episodes is not an array");
+  for (std::size_t i = 0; i < episodes.size(); ++i) {
+    const Json& e = episodes[i];
+    const std::string path = ".episodes[" + std::to_string(i) + "]";
+    ComparisonEpisode episode;
+    episode.scenario = Get<std::string>(e, "scenario", source, path);
+    episode.predictor = Get<std::string>(e, "predictor", source, path);
+    episode.expectations_checked = Get<bool>(e, "expectations_checked", source, path);
+    episode.broken = Get<std::vector<std::string>>(e, "broken", source, path);
+    EpisodeResult& r = episode.result;
+    r.scenario_id = Get<std::string>(e, "scenario_id", source, path);
+    r.predictor = Get<std::string>(e, "result_predictor", source, path);
+    r.collision = Get<bool>(e, "collision", source, path);
+    r.collision_time_s = Get<double>(e, "collision_time_s", source, path);
+    r.collision_agent_id = Get<std::int64_t>(e, "collision_agent_id", source, path);
+    r.collision_agent_type = Get<std::string>(e, "collision_agent_type", source, path);
+    r.collision_agent_hidden = Get<bool>(e, "collision_agent_hidden", source, path);
+    const Json& min_distance = Field(e, "min_distance_m", source, path);
+    r.min_distance_m = min_distance.is_null() ? INFINITY
+                                              : Get<double>(e, "min_distance_m", source, path);
+    r.min_distance_agent_id = Get<std::int64_t>(e, "min_distance_agent_id", source, path);
+    r.progress_m = Get<double>(e, "progress_m", source, path);
+    r.time_to_goal_s = Get<double>(e, "time_to_goal_s", source, path);
+    r.duration_s = Get<double>(e, "duration_s", source, path);
+    r.mean_speed_mps = Get<double>(e, "mean_speed_mps", source, path);
+    r.max_deceleration_mps2 = Get<double>(e, "max_deceleration_mps2", source, path);
+    r.max_jerk_mps3 = Get<double>(e, "max_jerk_mps3", source, path);
+    r.planning_ms_median = Get<double>(e, "planning_ms_median", source, path);
+    r.planning_ms_p95 = Get<double>(e, "planning_ms_p95", source, path);
+    r.planning_ms_max = Get<double>(e, "planning_ms_max", source, path);
+    r.prediction_ms_median = Get<double>(e, "prediction_ms_median", source, path);
+    r.fallback_rate = Get<double>(e, "fallback_rate", source, path);
+    r.end_reason = Get<std::string>(e, "end_reason", source, path);
+    const Json& cycles = Field(e, "cycles", source, path);
+    if (!cycles.is_array()) Bad(source, path + ".cycles is not an array");
+    for (std::size_t k = 0; k < cycles.size(); ++k) {
+      const Json& row = cycles[k];
+      const std::string at = path + ".cycles[" + std::to_string(k) + "]";
+      if (!row.is_array() || row.size() != kCycleColumns.size())
+        Bad(source, at + " does not hold one value per cycle column");
+      for (const Json& v : row)
+        if (!v.is_number()) Bad(source, at + " holds a value that is not a number");
+      EpisodeCycle c;
+      try {
+        const int fallback = row[0].get<int>();
+        if (fallback != 0 && fallback != 1) Bad(source, at + ": fallback is not 0 or 1");
+        c.status = fallback ? planners::PlanStatus::kFallback : planners::PlanStatus::kOk;
+        c.load.hypotheses = row[1].get<int>();
+        c.load.hidden_hypotheses = row[2].get<int>();
+        c.load.trajectories = row[3].get<int>();
+        c.load.collision_objects = row[4].get<std::int64_t>();
+        c.load.collision_checks = row[5].get<std::int64_t>();
+        c.planning_ms = row[6].get<double>();
+        c.load.prediction_ms = row[7].get<double>();
+      } catch (const nlohmann::json::exception&) {
+        Bad(source, at + " holds a value of the wrong type");
+      }
+      r.cycles.push_back(std::move(c));
+    }
+    p.episodes.push_back(std::move(episode));
+  }
+  return p;
 }
 
 std::string ComparisonToCsv(const ComparisonResult& result) {

@@ -19,6 +19,14 @@ struct ComparisonScene {
   std::optional<ExpectationsSpec> expectations;
 };
 
+/// Which part of a comparison a run computes: scene k (in the order the scenes are given)
+/// belongs to shard k mod count, and every predictor runs on each of a shard's scenes, so that
+/// a shard holds whole scenario rows.
+struct ComparisonShard {
+  int index = 0;  ///< In [0, count).
+  int count = 1;  ///< >= 1; 1: the whole comparison.
+};
+
 /// Settings of a comparison.
 struct ComparisonOptions {
   /// Predictors, in the order of the output rows (HypothesisPredictorNames()).
@@ -32,6 +40,12 @@ struct ComparisonOptions {
   int threads = 1;
   /// Called after each finished episode with the count done and the total.
   std::function<void(int done, int total)> progress;
+  /// The part this run computes (ComparePartial; Compare needs the whole, count 1).
+  ComparisonShard shard;
+  /// Names the comparison's settings (scenes, predictors, checkpoints, occlusion level, planner
+  /// configuration) in partial results, so that MergeComparisons refuses shards of different
+  /// comparisons. Informative only: the caller builds it.
+  std::string settings_label;
 };
 
 /// The figures of a group of episodes (one predictor, or one scenario × predictor). Per-cycle
@@ -78,10 +92,42 @@ struct ComparisonResult {
 
 /// Runs every scene with every predictor (SimulateEpisode with options.simulation) and sums
 /// up. Throws std::invalid_argument for bad options (an unknown predictor, a learned one
-/// without a checkpoint, threads < 1, no scenes); a scene the closed loop cannot run (its
-/// time step) is an error naming the scene.
+/// without a checkpoint, threads < 1, no scenes, a shard other than the whole); a scene the
+/// closed loop cannot run (its time step) is an error naming the scene. It is
+/// MergeComparisons of the one part ComparePartial gives, so that merged shards equal it bit
+/// for bit.
 ComparisonResult Compare(const std::vector<ComparisonScene>& scenes,
                          const ComparisonOptions& options);
+
+/// One shard's part of a comparison: everything MergeComparisons needs to give exactly what
+/// one run gives.
+struct PartialComparison {
+  std::vector<std::string> predictors;  ///< options.predictors.
+  std::vector<std::string> scenes;      ///< Names of every scene of the whole comparison.
+  std::string settings;                 ///< options.settings_label.
+  ComparisonShard shard;
+  /// The shard's episodes: its scenes in order, each with every predictor. An episode keeps
+  /// the figures of EpisodeResult but not its trajectory, and of each cycle only the status,
+  /// planning_ms and the load counts and prediction_ms (what the rows are made of).
+  std::vector<ComparisonEpisode> episodes;
+};
+
+/// Runs the episodes of options.shard only (see ComparisonShard); throws as Compare.
+PartialComparison ComparePartial(const std::vector<ComparisonScene>& scenes,
+                                 const ComparisonOptions& options);
+
+/// Combines the parts of every shard (any order) into the result of the whole comparison.
+/// Throws std::invalid_argument naming the part for parts of different comparisons (other
+/// predictors, scenes or settings), a shard given twice or missing, or episodes outside a part.
+ComparisonResult MergeComparisons(const std::vector<PartialComparison>& parts);
+
+/// partial.json of `occplan compare --shard` (docs/distributed.md). Numbers are written so
+/// that they read back bit for bit.
+std::string PartialComparisonToJson(const PartialComparison& partial);
+
+/// Reads PartialComparisonToJson's output; throws std::invalid_argument "<source>: <what>" for
+/// anything else.
+PartialComparison PartialComparisonFromJson(const std::string& text, const std::string& source);
 
 /// compare.json (docs/simulation.md): `rows`, `scenarios`, and `episodes` (scenario,
 /// predictor, collision, progress, min distance, expectations).
