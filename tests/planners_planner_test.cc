@@ -395,6 +395,62 @@ TEST(PlannerTest, BrakingTrajectoryStopsAndKeepsTheBounds) {
   EXPECT_GT(braking.PathLength(), 7.5);
 }
 
+TEST(PlannerTest, LaneKeepingBrakingEndsInTheLane) {
+  // 0.5 m left of a straight route along +x and turned 8° away from it, at 9 m/s.
+  EgoState start;
+  start.y_m = 0.5;
+  start.heading_rad = 8.0 * M_PI / 180.0;
+  start.speed_mps = 9.0;
+  const VehicleLimits limits;
+  const std::vector<Vec2> route = {{-10, 0}, {200, 0}};
+  const EgoTrajectory straight = BrakingTrajectory(start, limits, 4.0, 40, 0.1);
+  const EgoTrajectory kept = LaneKeepingBrakingTrajectory(start, route, limits, 4.0, 40, 0.1);
+  EXPECT_THAT(CheckTrajectory(kept, limits), IsEmpty());
+  ASSERT_EQ(kept.states.size(), 41u);
+  EXPECT_NEAR(kept.states.back().speed_mps, 0.0, 1e-9);
+  // The same deceleration: the same distance along the path (chords of a curve are a little
+  // shorter than the arc).
+  EXPECT_NEAR(kept.PathLength(), straight.PathLength(), 1e-3);
+  // The straight stop runs on along its heading, away from the lane; the lane-keeping one turns
+  // back toward the lane (the steering rate bounds how fast) and ends nearer it.
+  EXPECT_GT(straight.states.back().y_m, 1.0);
+  EXPECT_LT(std::abs(kept.states.back().y_m), 0.5 * straight.states.back().y_m);
+  EXPECT_LT(kept.states.back().heading_rad, 0.0);
+  // Without a route it is the straight stop.
+  const EgoTrajectory no_route = LaneKeepingBrakingTrajectory(start, {}, limits, 4.0, 40, 0.1);
+  EXPECT_EQ(no_route.states.back().y_m, straight.states.back().y_m);
+}
+
+TEST(PlannerTest, TheFallbackKeepsToTheLaneWhenTheStraightStopHitsAnObstacle) {
+  // A static obstacle on the left beyond the lane's edge; the ego starts 0.5 m left of the lane
+  // centre and turned 8° toward it. Every cycle falls back (no time is ever enough to sample).
+  const Scene scene = RoadScene({{{6, 2.2}, {12, 2.2}, {12, 3.5}, {6, 3.5}}});
+  PlannerOptions options = FastOptions();
+  options.min_sampling_ms = 1e9;
+  EgoState start;
+  start.y_m = 0.5;
+  start.heading_rad = 8.0 * M_PI / 180.0;
+  start.speed_mps = 9.0;
+  const PlanResult result = PlanTrajectory(scene, EmptySet(), options, start);
+  EXPECT_EQ(result.status, PlanStatus::kFallback);
+  ExpectValidTrajectory(result);
+  EXPECT_THAT(result.reason, Not(HasSubstr("emergency")));
+  EXPECT_THAT(result.reason, Not(HasSubstr("straight ahead")));
+  ASSERT_FALSE(result.trajectory.controls.empty());
+  EXPECT_NEAR(result.trajectory.controls.front().acceleration_mps2, -4.0, 1e-9);
+  // The straight stop from there touches the obstacle; the returned one does not.
+  const collision::CollisionWorld world =
+      BuildCollisionWorld(scene, EmptySet(), collision::CollisionWorldOptions{});
+  auto touches = [&](const EgoTrajectory& t) {
+    for (const EgoState& s : t.states)
+      if (world.Query(EgoBox(s, 4.5, 1.9), s.t_s, options.forbid_weight_threshold).in_collision)
+        return true;
+    return false;
+  };
+  EXPECT_TRUE(touches(BrakingTrajectory(start, options.sampler.limits, 4.0, 40, 0.1)));
+  EXPECT_FALSE(touches(result.trajectory));
+}
+
 TEST(PlannerTest, CollisionWorldHoldsStaticObjectsAndEveryModeSlice) {
   const Scene scene = RoadScene({{{30, -2}, {34, -2}, {34, 2}, {30, 2}}});
   HypothesisSet set = EmptySet();

@@ -27,7 +27,6 @@ namespace {
 /// Episodes that do not meet their scenario's expectations yet, measured on 2026-12-13
 /// (docs/simulation.md).
 const std::map<std::string, std::string> kKnownFailures = {
-    {"cyclist_behind_parked_van_matchinformer", "collision with cyclist 10 at 3.8 s"},
     {"parking_lot_exit_blocked_view_matchinformer", "progress 0.8 m < 5 m"},
     {"parking_lot_exit_blocked_view_oracle", "progress 3.2 m < 5 m"},
     {"double_parked_van_oncoming_traffic_oracle", "progress 4.6 m < 10 m"},

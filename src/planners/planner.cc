@@ -41,16 +41,19 @@ double ReferenceSpeed(const Scene& scene, const VehicleLimits& limits) {
 
 /// The braking answer of a cycle that found nothing usable: status fallback with the reason,
 /// braking at `deceleration_mps2` (the options' comfortable fallback deceleration by default).
-PlanResult FallbackPlan(const EgoState& start, const PlannerOptions& options,
-                        const std::string& reason, double deceleration_mps2 = 0.0) {
+PlanResult FallbackPlan(const EgoState& start, const std::vector<Vec2>& route,
+                        const PlannerOptions& options, const std::string& reason,
+                        double deceleration_mps2, bool keep_lane) {
   const SamplerOptions& sampler = options.sampler;
+  const int steps = static_cast<int>(std::lround(sampler.horizon_s / sampler.step_s));
   PlanResult plan;
   plan.status = PlanStatus::kFallback;
   plan.reason = reason;
-  plan.trajectory = BrakingTrajectory(
-      start, sampler.limits,
-      deceleration_mps2 > 0.0 ? deceleration_mps2 : options.fallback_deceleration_mps2,
-      static_cast<int>(std::lround(sampler.horizon_s / sampler.step_s)), sampler.step_s);
+  plan.trajectory = keep_lane ? LaneKeepingBrakingTrajectory(start, route, sampler.limits,
+                                                             deceleration_mps2, steps,
+                                                             sampler.step_s)
+                              : BrakingTrajectory(start, sampler.limits, deceleration_mps2,
+                                                  steps, sampler.step_s);
   plan.cost = 0.0;
   plan.cost_source = "fallback";
   return plan;
@@ -310,6 +313,28 @@ EgoTrajectory BrakingTrajectory(const EgoState& start, const VehicleLimits& limi
   return RolloutTrajectory(start, controls, step_s, limits);
 }
 
+EgoTrajectory LaneKeepingBrakingTrajectory(const EgoState& start, const std::vector<Vec2>& route,
+                                           const VehicleLimits& limits, double deceleration_mps2,
+                                           int steps, double step_s) {
+  const EgoTrajectory straight =
+      BrakingTrajectory(start, limits, deceleration_mps2, steps, step_s);  // Checks the inputs.
+  const ArcLengthPath path(route);
+  if (path.empty()) return straight;
+  std::vector<EgoControl> controls;
+  EgoState state = straight.states.front();
+  for (int k = 0; k < steps; ++k) {
+    const double wanted = PurePursuitSteering(state, path, limits);
+    const EgoControl control{
+        std::max(-deceleration_mps2, limits.min_acceleration_mps2),
+        std::clamp((wanted - state.steering_rad) / step_s, -limits.max_steering_rate_radps,
+                   limits.max_steering_rate_radps)};
+    const EgoTrajectory one = RolloutTrajectory(state, {control}, step_s, limits);
+    controls.push_back(one.controls.front());
+    state = one.states.back();
+  }
+  return RolloutTrajectory(start, controls, step_s, limits);
+}
+
 const char* PlanStatusName(PlanStatus status) {
   switch (status) {
     case PlanStatus::kOk:
@@ -377,15 +402,38 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
     r->load.total_ms = MillisecondsSince(cycle_start);
   };
   auto fall_back = [&](const std::string& reason) {
-    PlanResult fallback = FallbackPlan(start, options, reason);
-    if (world.size() > 0 &&
-        !VerifyTrajectory(fallback.trajectory, world, limits, ego_now.length, ego_now.width,
-                          options.forbid_weight_threshold)
-             .empty()) {
-      fallback = FallbackPlan(start, options,
-                              reason + "; the comfortable stop is not clear: emergency braking",
-                              options.emergency_deceleration_mps2);
+    // The stops, in order of preference: comfortable, then emergency, each keeping to the
+    // lane first and then straight ahead; the first that touches no forbidden object is
+    // driven. When none is clear, the emergency stop that keeps the lane.
+    struct Stop {
+      double deceleration_mps2;
+      bool keep_lane;
+      const char* note;
+    };
+    const Stop stops[] = {
+        {options.fallback_deceleration_mps2, true, ""},
+        {options.fallback_deceleration_mps2, false, "; the stop in the lane is not clear: straight ahead"},
+        {options.emergency_deceleration_mps2, true,
+         "; the comfortable stop is not clear: emergency braking"},
+        {options.emergency_deceleration_mps2, false,
+         "; the comfortable stop is not clear: emergency braking straight ahead"}};
+    PlanResult fallback;
+    bool clear = false;
+    for (const Stop& stop : stops) {
+      fallback = FallbackPlan(start, reference_path, options, reason + stop.note,
+                              stop.deceleration_mps2, stop.keep_lane);
+      if (world.size() == 0 ||
+          VerifyTrajectory(fallback.trajectory, world, limits, ego_now.length, ego_now.width,
+                           options.forbid_weight_threshold)
+              .empty()) {
+        clear = true;
+        break;
+      }
     }
+    if (!clear)
+      fallback = FallbackPlan(start, reference_path, options,
+                              reason + "; no stop is clear: emergency braking in the lane",
+                              options.emergency_deceleration_mps2, true);
     fallback.load = result.load;
     fallback.sampler_status = result.sampler_status;
     fallback.ompl_status = result.ompl_status;
@@ -559,7 +607,8 @@ PlanningCycleResult RunPlanningCycle(const Scene& scene, const PlanningCycleOpti
     cycle.hypotheses.predictor = options.predictor;
     cycle.hypotheses.scenario_id = scene.scenario_id();
     cycle.hypotheses.current_step = scene.current_index();
-    cycle.plan = FallbackPlan(start_state, options.planner, failure);
+    cycle.plan = FallbackPlan(start_state, {}, options.planner, failure,
+                              options.planner.fallback_deceleration_mps2, /*keep_lane=*/false);
   }
   cycle.plan.load.prediction_ms = prediction_ms;
   cycle.plan.load.total_ms += prediction_ms;

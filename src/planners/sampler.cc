@@ -383,21 +383,12 @@ class ProgressControlSampler : public oc::DirectedControlSampler {
     const SamplerOptions& o = p.options;
     const VehicleLimits& l = o.limits;
     const double speed = q[kSpeed];
-    // Pure pursuit: the steering whose arc passes through a point ahead on the route.
-    double s = 0.0, lateral = 0.0;
-    p.route.Project({q[kX], q[kY]}, &s, &lateral);
-    const Vec2 position{q[kX], q[kY]};
-    const Vec2 target = p.route.PointAt(s + std::max(4.0, 1.2 * speed));
-    const double lookahead = std::max(1e-3, Distance(target, position));
-    const double alpha =
-        WrapAngle(std::atan2(target.y - position.y, target.x - position.x) - q[kHeading]);
-    double steering = std::atan(2.0 * std::sin(alpha) / lookahead * l.wheelbase_m);
-    // Within the lateral-acceleration bound at the current speed.
-    const double lateral_cap =
-        speed > 1e-3 ? std::atan(l.max_lateral_acceleration_mps2 * l.wheelbase_m / (speed * speed))
-                     : l.max_steering_rad;
-    const double steering_cap = std::min(l.max_steering_rad, lateral_cap);
-    steering = std::clamp(steering, -steering_cap, steering_cap);
+    EgoState state;
+    state.x_m = q[kX];
+    state.y_m = q[kY];
+    state.heading_rad = q[kHeading];
+    state.speed_mps = speed;
+    const double steering = PurePursuitSteering(state, p.route, l);
     double steering_rate = (steering - q[kSteering]) / std::max(hold_s, 0.3);
     double acceleration = (o.reference_speed_mps - speed) / std::max(hold_s, 1.0);
     acceleration +=

@@ -127,6 +127,26 @@ double EgoTrajectory::PathLength() const {
   return length;
 }
 
+double PurePursuitSteering(const EgoState& state, const ArcLengthPath& route,
+                           const VehicleLimits& limits) {
+  if (route.empty()) return 0.0;
+  const Vec2 position{state.x_m, state.y_m};
+  const double speed = state.speed_mps;
+  double s = 0.0, lateral = 0.0;
+  route.Project(position, &s, &lateral);
+  const Vec2 target = route.PointAt(s + std::max(4.0, 1.2 * speed));
+  const double lookahead = std::max(1e-3, Distance(target, position));
+  const double alpha =
+      WrapAngle(std::atan2(target.y - position.y, target.x - position.x) - state.heading_rad);
+  const double steering = std::atan(2.0 * std::sin(alpha) / lookahead * limits.wheelbase_m);
+  const double lateral_cap =
+      speed > 1e-3
+          ? std::atan(limits.max_lateral_acceleration_mps2 * limits.wheelbase_m / (speed * speed))
+          : limits.max_steering_rad;
+  const double cap = std::min(limits.max_steering_rad, lateral_cap);
+  return std::clamp(steering, -cap, cap);
+}
+
 EgoTrajectory RolloutTrajectory(const EgoState& start, const std::vector<EgoControl>& controls,
                                 double step_s, const VehicleLimits& limits, int substeps) {
   ValidateVehicleLimits(limits);

@@ -137,6 +137,14 @@ EgoTrajectory BrakingTrajectory(const EgoState& start, const VehicleLimits& limi
                                 double deceleration_mps2 = 4.0, int steps = 40,
                                 double step_s = 0.1);
 
+/// A stop that keeps to `route`: `steps` controls of `step_s` [s], acceleration
+/// −deceleration_mps2 and the steering rate (within its bound) toward PurePursuitSteering at
+/// each step, rolled out with RolloutTrajectory. A stop begun at an angle to the lane ends in
+/// the lane instead of running on along the heading. BrakingTrajectory for an empty route.
+EgoTrajectory LaneKeepingBrakingTrajectory(const EgoState& start, const std::vector<Vec2>& route,
+                                           const VehicleLimits& limits, double deceleration_mps2,
+                                           int steps, double step_s);
+
 /// How a cycle ended.
 enum class PlanStatus : int {
   kOk = 0,        ///< A verified sampled (and possibly refined) trajectory.

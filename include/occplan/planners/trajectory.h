@@ -87,6 +87,12 @@ std::vector<std::string> CheckTrajectory(const EgoTrajectory& trajectory,
                                          double position_tolerance_m = 1e-3,
                                          double tolerance = 1e-6);
 
+/// Pure-pursuit steering angle [rad] toward `route`: the arc from the state through the route's
+/// point max(4 m, 1.2 s × speed) beyond the state's projection, capped by max_steering_rad and
+/// by the lateral-acceleration bound at the state's speed. 0 for an empty route.
+double PurePursuitSteering(const EgoState& state, const ArcLengthPath& route,
+                           const VehicleLimits& limits);
+
 /// The ego's box [m] at a state, for an ego of the given length and width.
 OrientedBox EgoBox(const EgoState& state, double length_m, double width_m);
 
