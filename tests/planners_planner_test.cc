@@ -451,6 +451,43 @@ TEST(PlannerTest, TheFallbackKeepsToTheLaneWhenTheStraightStopHitsAnObstacle) {
   EXPECT_FALSE(touches(result.trajectory));
 }
 
+TEST(PlannerTest, AShortDeadlineShrinksTheReservesInsteadOfBeingRefused) {
+  // 10 ms against the default 20 ms refinement reserve: the reserve becomes 4 ms.
+  PlannerOptions options;
+  options.deadline_ms = 10.0;
+  EXPECT_NO_THROW(ValidatePlannerOptions(options));
+  PlanResult result;
+  ASSERT_NO_THROW(result = PlanTrajectory(RoadScene(), EmptySet(), options));
+  ExpectValidTrajectory(result);
+  options.refinement_reserve_ms = -1.0;
+  EXPECT_THROW(ValidatePlannerOptions(options), std::invalid_argument);
+}
+
+TEST(PlannerTest, AHypothesisSetTooLargeForTheDeadlineIsCut) {
+  // 3,000 pedestrians standing 60–90 m off the road (120,000 slices) against a 5 ms deadline:
+  // the world stops taking them when the sampler's minimum would be gone.
+  HypothesisSet set = EmptySet();
+  for (int k = 0; k < 3000; ++k) {
+    Hypothesis h;
+    h.type = AgentType::kPedestrian;
+    h.position = {-10.0 + 0.07 * k, 60.0 + 0.01 * k};
+    h.length_m = h.width_m = 0.6;
+    HypothesisMode mode;
+    mode.positions.assign(kHypothesisSteps, h.position);
+    mode.headings.assign(kHypothesisSteps, 0.0);
+    h.modes.push_back(mode);
+    set.hypotheses.push_back(h);
+  }
+  PlannerOptions options = FastOptions();
+  options.deadline_ms = 5.0;
+  PlanResult result;
+  ASSERT_NO_THROW(result = PlanTrajectory(RoadScene(), set, options));
+  EXPECT_EQ(result.status, PlanStatus::kFallback);
+  EXPECT_THAT(result.reason, HasSubstr("of 3000 hypotheses"));
+  EXPECT_LT(result.load.collision_objects, 3000 * kHypothesisSteps);
+  ExpectValidTrajectory(result);
+}
+
 TEST(PlannerTest, CollisionWorldHoldsStaticObjectsAndEveryModeSlice) {
   const Scene scene = RoadScene({{{30, -2}, {34, -2}, {34, 2}, {30, 2}}});
   HypothesisSet set = EmptySet();

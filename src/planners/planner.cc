@@ -184,15 +184,14 @@ std::vector<RefinementObstacle> SelectRefinementObstacles(const collision::Colli
 void ValidatePlannerOptions(const PlannerOptions& options) {
   if (!(options.deadline_ms > 0.0) || !std::isfinite(options.deadline_ms))
     throw std::invalid_argument(FieldError("deadline_ms", options.deadline_ms, "must be > 0"));
-  if (!(options.refinement_reserve_ms >= 0.0 &&
-        options.refinement_reserve_ms < options.deadline_ms))
+  if (!(options.refinement_reserve_ms >= 0.0) || !std::isfinite(options.refinement_reserve_ms))
     throw std::invalid_argument(FieldError("refinement_reserve_ms", options.refinement_reserve_ms,
-                                           "must be in [0, deadline_ms)"));
-  if (!(options.verification_reserve_ms >= 0.0 &&
-        options.verification_reserve_ms < options.deadline_ms))
+                                           "must be >= 0 and finite"));
+  if (!(options.verification_reserve_ms >= 0.0) ||
+      !std::isfinite(options.verification_reserve_ms))
     throw std::invalid_argument(FieldError("verification_reserve_ms",
                                            options.verification_reserve_ms,
-                                           "must be in [0, deadline_ms)"));
+                                           "must be >= 0 and finite"));
   if (!(options.teardown_reserve_us_per_object >= 0.0) ||
       !std::isfinite(options.teardown_reserve_us_per_object))
     throw std::invalid_argument(FieldError("teardown_reserve_us_per_object",
@@ -259,11 +258,19 @@ double CoLocatedModeProbability(const Hypothesis& hypothesis, int mode, int step
   return std::min(probability, 1.0);
 }
 
-collision::CollisionWorld BuildCollisionWorld(const Scene& scene, const HypothesisSet& set,
-                                              const collision::CollisionWorldOptions& options) {
+namespace {
+
+/// BuildCollisionWorld that stops adding hypotheses once the clock passes `stop_at`; then
+/// `*built` < set.hypotheses.size() is the count it took (map obstacles always go in).
+collision::CollisionWorld BuildCollisionWorldUntil(const Scene& scene, const HypothesisSet& set,
+                                                   const collision::CollisionWorldOptions& options,
+                                                   Clock::time_point stop_at,
+                                                   std::size_t* built) {
   ValidateHypothesisSet(set);
   std::vector<collision::WorldObject> objects = MapObstacleObjects(scene.map_features(), options);
-  for (std::size_t h = 0; h < set.hypotheses.size(); ++h) {
+  std::size_t h = 0;
+  for (; h < set.hypotheses.size(); ++h) {
+    if (Clock::now() > stop_at) break;
     const Hypothesis& hypothesis = set.hypotheses[h];
     if (hypothesis.track_index == scene.sdc_index()) continue;  // the ego never blocks itself
     for (std::size_t m = 0; m < hypothesis.modes.size(); ++m) {
@@ -284,7 +291,16 @@ collision::CollisionWorld BuildCollisionWorld(const Scene& scene, const Hypothes
                      std::make_move_iterator(slices.end()));
     }
   }
+  *built = h;
   return collision::CollisionWorld(std::move(objects), options);
+}
+
+}  // namespace
+
+collision::CollisionWorld BuildCollisionWorld(const Scene& scene, const HypothesisSet& set,
+                                              const collision::CollisionWorldOptions& options) {
+  std::size_t built = 0;
+  return BuildCollisionWorldUntil(scene, set, options, Clock::time_point::max(), &built);
 }
 
 EgoTrajectory BrakingTrajectory(const EgoState& start, const VehicleLimits& limits,
@@ -445,18 +461,36 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
 
   try {
     reference_path = PlanningReferencePath(scene);
+    // The reserves are at most 40 % (refinement) and 10 % (verification) of the deadline, so a
+    // short deadline shrinks them instead of leaving the sampler nothing.
+    const double refinement_reserve_ms =
+        options.refiner == "none" ? 0.0
+                                  : std::min(options.refinement_reserve_ms, 0.4 * options.deadline_ms);
+    const double verification_reserve_ms =
+        std::min(options.verification_reserve_ms, 0.1 * options.deadline_ms);
+    // The world must leave the sampler its minimum: past that, no more hypotheses go in (a set
+    // far larger than a cycle can take, e.g. 10,000 agents), and the cycle stops instead.
     const Clock::time_point world_start = Clock::now();
-    world = BuildCollisionWorld(scene, set, options.world);
+    const Clock::time_point world_stop =
+        cycle_start + std::chrono::microseconds(static_cast<std::int64_t>(
+                          1e3 * std::max(0.0, options.deadline_ms - refinement_reserve_ms -
+                                                  options.min_sampling_ms)));
+    std::size_t built = 0;
+    world = BuildCollisionWorldUntil(scene, set, options.world, world_stop, &built);
     result.load.world_build_ms = MillisecondsSince(world_start);
+    if (built < set.hypotheses.size())
+      return fall_back("deadline: the collision world took " +
+                       std::to_string(result.load.world_build_ms) + " ms and was cut after " +
+                       std::to_string(built) + " of " + std::to_string(set.hypotheses.size()) +
+                       " hypotheses; the stop is checked against those only");
 
     SamplerOptions sampler = options.sampler;
     sampler.forbid_weight_threshold = options.forbid_weight_threshold;
     sampler.reference_speed_mps = ReferenceSpeed(scene, limits);
     sampler.ego_length_m = ego_now.length;
     sampler.ego_width_m = ego_now.width;
-    const double reserve_ms = options.refiner == "none" ? 0.0 : options.refinement_reserve_ms;
     const double sampling_budget_ms =
-        options.deadline_ms - MillisecondsSince(cycle_start) - reserve_ms;
+        options.deadline_ms - MillisecondsSince(cycle_start) - refinement_reserve_ms;
     if (sampling_budget_ms < options.min_sampling_ms)
       return fall_back("deadline: " + std::to_string(sampling_budget_ms) +
                        " ms left for sampling after the world build");
@@ -487,7 +521,7 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
     const double teardown_ms =
         1e-3 * options.teardown_reserve_us_per_object * static_cast<double>(world.size());
     const auto refinement_budget_ms = [&] {
-      return options.deadline_ms - options.verification_reserve_ms - teardown_ms -
+      return options.deadline_ms - verification_reserve_ms - teardown_ms -
              MillisecondsSince(cycle_start);
     };
     if (options.refiner == "none") {

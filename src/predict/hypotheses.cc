@@ -421,6 +421,11 @@ void ValidateHypothesisSet(const HypothesisSet& set, const std::string& source) 
              "must hold " + std::to_string(kHypothesisSteps) + " values");
       }
       for (int k = 0; k < kHypothesisSteps; ++k) {
+        // The field's path is built only for a value that fails: building it for every value
+        // cost ~10 µs per hypothesis, 0.1 s for a set of 10,000.
+        if (std::isfinite(mode.positions[k].x) && std::isfinite(mode.positions[k].y) &&
+            std::isfinite(mode.headings[k]))
+          continue;
         const std::string at = "[" + std::to_string(k) + "]";
         RequireFinite(source, mode_path + ".positions" + at + "[0]", mode.positions[k].x);
         RequireFinite(source, mode_path + ".positions" + at + "[1]", mode.positions[k].y);

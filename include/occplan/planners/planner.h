@@ -40,13 +40,16 @@ struct PlannerOptions {
   /// sampler gets what is left after the world build minus `refinement_reserve_ms` (all of it
   /// with refiner "none"); the refinement gets what is left after sampling (at most
   /// refinement.max_wall_time_s). Verification runs after the budget and is not bounded by it.
+  /// The world build stops taking hypotheses when it would leave the sampler less than
+  /// min_sampling_ms, and the cycle then falls back (a set far too large for one cycle).
   double deadline_ms = 50.0;
-  /// Part of the deadline kept for the refinement [ms], >= 0 and < deadline_ms. 20 of 50 ms:
+  /// Part of the deadline kept for the refinement [ms], >= 0; at most 40 % of deadline_ms is
+  /// kept, so a shorter deadline shrinks it rather than starving the sampler. 20 of 50 ms:
   /// a warm-started exact-Hessian Ipopt solve of the 40-step problem takes 10–60 ms, and the
   /// sampler's first solution typically comes within 10 ms.
   double refinement_reserve_ms = 20.0;
-  /// Part of the deadline kept for verifying the refined trajectory [ms], >= 0 and <
-  /// deadline_ms: the refinement must end this long before the deadline. 2 ms: the
+  /// Part of the deadline kept for verifying the refined trajectory [ms], >= 0; at most 10 %
+  /// of deadline_ms: the refinement must end this long before the deadline. 2 ms: the
   /// verification of a 40-step trajectory against a world of 5,000–20,000 objects takes
   /// 0.5–1.5 ms on the reference machine (docs/planner.md).
   double verification_reserve_ms = 2.0;
