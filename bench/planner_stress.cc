@@ -164,6 +164,8 @@ int main(int argc, char** argv) {
   const planners::PlannerOptions defaults;
   const planners::VehicleLimits& limits = defaults.sampler.limits;
   std::vector<double> overrun_ms, wall_ms;
+  /// The cycles over deadline + 5 ms, with their stage times (where the time went).
+  nlohmann::ordered_json late_cycles = nlohmann::ordered_json::array();
   int exceptions = 0, bad_trajectories = 0, fallbacks = 0, late = 0;
   double worst_overrun_ms = -std::numeric_limits<double>::infinity();
   std::string worst_overrun_case, first_failure;
@@ -181,7 +183,20 @@ int main(int argc, char** argv) {
     wall_ms.push_back(t.wall_ms);
     const double over = t.wall_ms - options.deadline_ms;
     overrun_ms.push_back(over);
-    if (over > 5.0) ++late;
+    if (over > 5.0) {
+      ++late;
+      const planners::PlanLoad& l = t.plan.load;
+      late_cycles.push_back({{"scene", scene_seed},
+                             {"predictor", names[which]},
+                             {"deadline_ms", options.deadline_ms},
+                             {"wall_ms", t.wall_ms},
+                             {"status", planners::PlanStatusName(t.plan.status)},
+                             {"collision_objects", l.collision_objects},
+                             {"world_build_ms", l.world_build_ms},
+                             {"sampling_ms", l.sampling_ms},
+                             {"refinement_ms", l.refinement_ms},
+                             {"total_ms", l.total_ms}});
+    }
     if (over > worst_overrun_ms) {
       worst_overrun_ms = over;
       worst_overrun_case = "scene " + std::to_string(scene_seed) + ", " + names[which] +
@@ -269,6 +284,7 @@ int main(int argc, char** argv) {
                        {"max_case", worst_overrun_case}};
     j["cycles_over_deadline_plus_5ms"] = late;
     j["wall_ms_median"] = Quantile(wall_ms, 0.5);
+    j["late_cycles"] = late_cycles;
     j["edge_cases"] = edges;
     WriteFileAtomically(json_path, j.dump(1) + "\n");
   }
