@@ -706,6 +706,13 @@ TEST(ScenarioIoTest, EmptyGarbageAndSyntaxErrorsGiveALine) {
   ExpectLocated(SpecError("just text"), 1, "", "top level must be a mapping");
   ExpectLocated(SpecError(Join(ValidSpecLines()) + "---\nname: second\n"), 24, "",
                 "2 YAML documents");
+  // A ',' where no node can start: yaml-cpp 0.7's LoadAll never returns on it, allocating
+  // until the process is killed (found by tests/fuzz/scenario_fuzz.cc).
+  ExpectLocated(SpecError(",N0b\n"), 1, "", "YAML syntax error: unexpected ','");
+  ExpectLocated(SpecError("&a ,\n"), 1, "", "YAML syntax error: unexpected ','");
+  ExpectLocated(SpecError(Join(ValidSpecLines()) + "---\n , b\n"), 24, "",
+                "YAML syntax error: unexpected ','");
+  EXPECT_THAT(SceneError("scene:\n---\n,\n"), StartsWith(std::string(kSource) + ":3:1:"));
   // Deep nesting must not overflow the stack.
   const std::string deep = "name: " + std::string(100000, '[') + std::string(100000, ']') + "\n";
   EXPECT_THAT(SpecError(deep), StartsWith(std::string(kSource) + ":"));

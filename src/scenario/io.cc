@@ -7,6 +7,7 @@
 // shortest exact form (std::to_chars), which std::from_chars reads back bit-identically.
 #include "occplan/scenario/io.h"
 
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -361,26 +362,94 @@ void CheckText(const std::string& text, const std::string& source) {
   }
 }
 
+/// Where each document of a YAML stream starts, from the parser's events (no nodes are built).
+class DocumentMarks : public YAML::EventHandler {
+ public:
+  struct Document {
+    YAML::Mark start;                ///< The document's first token.
+    std::optional<YAML::Mark> node;  ///< Its first node.
+    bool null_only = true;           ///< Nothing but an empty (null) root.
+    /// Where the document is best pointed at: its root, or its start when it is empty.
+    YAML::Mark Where() const { return null_only || !node ? start : *node; }
+  };
+  std::vector<Document> documents;
+
+  void OnDocumentStart(const YAML::Mark& mark) override { documents.push_back({mark}); }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t) override { Node(mark, true); }
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override { Node(mark, false); }
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                const std::string&) override {
+    Node(mark, false);
+  }
+  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {
+    Node(mark, false);
+  }
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {
+    Node(mark, false);
+  }
+  void OnMapEnd() override {}
+
+ private:
+  void Node(const YAML::Mark& mark, bool null) {
+    Document& d = documents.back();
+    if (!d.node) d.node = mark;
+    d.null_only = d.null_only && null;
+  }
+};
+
+/// The documents of `text`, stopping where the parser stops reading: yaml-cpp 0.7 hands out an
+/// empty document for a token that cannot start a node (a ',' outside a flow collection,
+/// e.g. ",a") without consuming it, so YAML::LoadAll never returns on such text (yaml-cpp issue
+/// #1040, memory growing until the process is killed). Such a token is a syntax error here.
+std::vector<DocumentMarks::Document> ScanDocuments(const std::string& text,
+                                                   const std::string& source) {
+  std::istringstream in(text);
+  YAML::Parser parser(in);
+  DocumentMarks marks;
+  while (parser.HandleNextDocument(marks)) {
+    const auto& d = marks.documents;
+    // A document that starts where the previous one started: nothing was consumed.
+    if (d.size() >= 2 && d.back().start.pos == d[d.size() - 2].start.pos) {
+      const YAML::Mark at = d.back().start;
+      const std::string token =
+          at.pos >= 0 && static_cast<std::size_t>(at.pos) < text.size() ? text.substr(at.pos, 1)
+                                                                          : "";
+      FailAt(source, at, "",
+             "YAML syntax error: unexpected " + (token.empty() ? "token" : Quoted(token)));
+    }
+  }
+  return marks.documents;
+}
+
 Value LoadRoot(const std::string& text, const std::string* source) {
   CheckText(text, *source);
-  std::vector<YAML::Node> documents;
+  std::vector<DocumentMarks::Document> documents;
+  YAML::Node document;
   try {
-    documents = YAML::LoadAll(text);
+    documents = ScanDocuments(text, *source);
+    // One document (checked below): YAML::Load reads the first one only.
+    if (documents.size() == 1) document = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     FailAt(*source, e.mark, "", "YAML syntax error: " + e.msg);
+  } catch (const ScenarioFileError&) {
+    throw;
   } catch (const std::exception& e) {
     FailAt(*source, YAML::Mark::null_mark(), "", std::string("YAML error: ") + e.what());
   }
   YAML::Mark start;
   start.line = 0;
   start.column = 0;
-  if (documents.empty() || (documents.size() == 1 && documents[0].IsNull()))
+  if (documents.empty() || (documents.size() == 1 && document.IsNull()))
     FailAt(*source, start, "",
            "the file is empty (expected a scenario spec or a 'scene:' document)");
   if (documents.size() > 1)
-    FailAt(*source, MarkOf(documents[1], start), "",
+    FailAt(*source, documents[1].Where(), "",
            "holds " + std::to_string(documents.size()) + " YAML documents; expected one");
-  Value root{source, documents[0], "", MarkOf(documents[0], start)};
+  Value root{source, document, "", MarkOf(document, start)};
   if (!root.node.IsMap()) root.Fail("the top level must be a mapping, got " + Describe(root.node));
   return root;
 }

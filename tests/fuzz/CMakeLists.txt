@@ -12,15 +12,45 @@ endif()
 set(OCCPLAN_FUZZ_RUNS 20000 CACHE STRING "Inputs each fuzz test in CTest runs")
 set(OCCPLAN_FUZZ_SECONDS 60 CACHE STRING "Upper bound on each fuzz test's time in CTest")
 
-# occplan_add_fuzzer(NAME MODULES <module>... [GENERATED_FROM <target>...] [LIBS <-l...>])
+# LibTorch for the targets that need it (TORCH below): Debian's libtorch is built with gcc and
+# is not instrumented, which is fine: the sanitizers check occplan's code and what it hands over.
+# Its compile flags (the libstdc++ ABI), include directories (less the compiler's own, which
+# -isystem would reorder) and libraries, as the main build uses them.
+set(OCCPLAN_FUZZ_TORCH_FLAGS ${TORCH_CXX_FLAGS})
+foreach(dir ${TORCH_INCLUDE_DIRS})
+  if(NOT dir IN_LIST CMAKE_CXX_IMPLICIT_INCLUDE_DIRECTORIES)
+    list(APPEND OCCPLAN_FUZZ_TORCH_FLAGS "-isystem" "${dir}")
+  endif()
+endforeach()
+set(OCCPLAN_FUZZ_TORCH_LIBS "")
+if(TORCH_LIBRARY)
+  get_filename_component(torch_lib_dir "${TORCH_LIBRARY}" DIRECTORY)
+  if(NOT torch_lib_dir IN_LIST CMAKE_CXX_IMPLICIT_LINK_DIRECTORIES)
+    list(APPEND OCCPLAN_FUZZ_TORCH_LIBS "-L${torch_lib_dir}" "-Wl,-rpath,${torch_lib_dir}")
+  endif()
+  list(APPEND OCCPLAN_FUZZ_TORCH_LIBS "-Wl,--no-as-needed" -ltorch -ltorch_cpu -lc10
+       "-Wl,--as-needed")
+endif()
+
+# occplan_add_fuzzer(NAME [MODULES <module>...] [SOURCES <src/...cc>...] [TORCH]
+#                    [GENERATED_FROM <target>...] [LIBS <-l...>])
+# MODULES takes every source of src/<module>/, SOURCES single files (relative to the project).
 function(occplan_add_fuzzer name)
-  cmake_parse_arguments(ARG "" "" "MODULES;GENERATED_FROM;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "TORCH" "" "MODULES;SOURCES;GENERATED_FROM;LIBS" ${ARGN})
   set(sources "${CMAKE_CURRENT_SOURCE_DIR}/${name}_fuzz.cc")
   foreach(module ${ARG_MODULES})
     file(GLOB module_sources CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/${module}/*.cc")
     list(APPEND sources ${module_sources})
   endforeach()
+  foreach(source ${ARG_SOURCES})
+    list(APPEND sources "${PROJECT_SOURCE_DIR}/${source}")
+  endforeach()
   set(include_flags "-I${PROJECT_SOURCE_DIR}/include" "-I${PROJECT_SOURCE_DIR}/src")
+  set(libs ${ARG_LIBS})
+  if(ARG_TORCH)
+    list(APPEND include_flags ${OCCPLAN_FUZZ_TORCH_FLAGS})
+    list(APPEND libs ${OCCPLAN_FUZZ_TORCH_LIBS})
+  endif()
   foreach(target ${ARG_GENERATED_FROM})
     get_target_property(target_sources ${target} SOURCES)
     foreach(source ${target_sources})
@@ -35,7 +65,7 @@ function(occplan_add_fuzzer name)
     OUTPUT ${output}
     COMMAND ${OCCPLAN_FUZZ_CXX} -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined
             -fno-sanitize-recover=all -fno-omit-frame-pointer ${include_flags} ${sources}
-            -o ${output} ${ARG_LIBS} -lpthread
+            -o ${output} ${libs} -lpthread
     DEPENDS ${sources} ${ARG_GENERATED_FROM}
     COMMENT "Building libFuzzer target ${name}_fuzzer with clang (ASan + UBSan)"
     VERBATIM)
@@ -54,4 +84,18 @@ if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/womd_fuzz.cc")
 endif()
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/commonroad_fuzz.cc")
   occplan_add_fuzzer(commonroad MODULES scene commonroad LIBS -lpugixml)
+endif()
+if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/scenario_fuzz.cc")
+  occplan_add_fuzzer(scenario MODULES scene scenario LIBS -lyaml-cpp)
+endif()
+if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/hypotheses_fuzz.cc")
+  # hypotheses.cc needs LibTorch's headers only (model::kFutureSteps); the libraries are linked
+  # for any inline code they pull in.
+  occplan_add_fuzzer(hypotheses MODULES scene perception
+                     SOURCES src/predict/hypotheses.cc src/predict/prediction.cc TORCH
+                     LIBS -lyaml-cpp)
+endif()
+if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/checkpoint_fuzz.cc")
+  occplan_add_fuzzer(checkpoint MODULES scene perception model SOURCES src/train/checkpoint.cc
+                     TORCH LIBS -lyaml-cpp)
 endif()

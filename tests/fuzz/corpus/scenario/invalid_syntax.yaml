@@ -1,0 +1,3 @@
+name: x
+layout: {kind: straight
+ego: [
