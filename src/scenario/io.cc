@@ -374,7 +374,10 @@ class DocumentMarks : public YAML::EventHandler {
   };
   std::vector<Document> documents;
 
-  void OnDocumentStart(const YAML::Mark& mark) override { documents.push_back({mark}); }
+  void OnDocumentStart(const YAML::Mark& mark) override {
+    documents.emplace_back();
+    documents.back().start = mark;
+  }
   void OnDocumentEnd() override {}
   void OnNull(const YAML::Mark& mark, YAML::anchor_t) override { Node(mark, true); }
   void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override { Node(mark, false); }
@@ -415,9 +418,8 @@ std::vector<DocumentMarks::Document> ScanDocuments(const std::string& text,
     // A document that starts where the previous one started: nothing was consumed.
     if (d.size() >= 2 && d.back().start.pos == d[d.size() - 2].start.pos) {
       const YAML::Mark at = d.back().start;
-      const std::string token =
-          at.pos >= 0 && static_cast<std::size_t>(at.pos) < text.size() ? text.substr(at.pos, 1)
-                                                                          : "";
+      const bool inside = at.pos >= 0 && static_cast<std::size_t>(at.pos) < text.size();
+      const std::string token = inside ? text.substr(static_cast<std::size_t>(at.pos), 1) : "";
       FailAt(source, at, "",
              "YAML syntax error: unexpected " + (token.empty() ? "token" : Quoted(token)));
     }
