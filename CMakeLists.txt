@@ -86,7 +86,7 @@ occplan_add_module(commonroad DEPENDS occplan_scene PRIVATE_DEPENDS pugixml::pug
 occplan_add_module(model DEPENDS occplan_scene occplan_perception ${TORCH_LIBRARIES}
                    PRIVATE_DEPENDS yaml-cpp)
 occplan_add_module(train DEPENDS occplan_model occplan_matching occplan_scenario occplan_womd
-                   PRIVATE_DEPENDS yaml-cpp)
+                   PRIVATE_DEPENDS yaml-cpp ZLIB::ZLIB)
 # Data-parallel training (src/train/distributed.cc) uses LibTorch's c10d ProcessGroupGloo, whose
 # header is compiled only with USE_C10D_GLOO and needs Gloo's headers (libgloo-dev). Private:
 # occplan's public headers never include c10d, so nothing else (an installed occplan's users

@@ -97,6 +97,12 @@ if(NOT Protobuf_FOUND OR NOT Protobuf_PROTOC_EXECUTABLE)
   occplan_missing("protobuf and protoc" "libprotobuf-dev protobuf-compiler")
 endif()
 
+# Checkpoint archives are checked (CRC-32, deflated records) before LibTorch reads them.
+find_package(ZLIB QUIET)
+if(NOT ZLIB_FOUND)
+  occplan_missing("zlib" "zlib1g-dev")
+endif()
+
 # Tests and benchmarks.
 if(OCCPLAN_BUILD_TESTS)
   occplan_find_config(GTest "libgtest-dev libgmock-dev")

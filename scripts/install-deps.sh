@@ -18,7 +18,7 @@ PACKAGES=(
   libtorch-dev libopenblas0-pthread libgloo-dev
   # data formats
   libprotobuf-dev protobuf-compiler
-  libyaml-cpp-dev nlohmann-json3-dev libpugixml-dev
+  libyaml-cpp-dev nlohmann-json3-dev libpugixml-dev zlib1g-dev
   # CLI, logs
   libcli11-dev libspdlog-dev libfmt-dev
   # pictures

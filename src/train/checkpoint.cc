@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "occplan/scene/atomic_file.h"
+#include "archive_framing.h"
 
 namespace occplan::train {
 namespace {
@@ -70,8 +71,14 @@ struct OpenedCheckpoint {
 OpenedCheckpoint OpenBytes(const std::string& bytes, const std::string& path) {
   OpenedCheckpoint opened;
   try {
-    std::istringstream stream(bytes);
-    opened.archive.load_from(stream);
+    // LibTorch's reader is not safe on every damaged archive (archive_framing.h).
+    CheckArchiveFraming(bytes);
+  } catch (const std::exception& e) {
+    Fail(path,
+         std::string("not a readable checkpoint archive (truncated or corrupt?): ") + e.what());
+  }
+  try {
+    opened.archive.load_from(bytes.data(), bytes.size());
   } catch (const std::exception& e) {
     Fail(path, "not a readable checkpoint archive (truncated or corrupt?): " + FirstLine(e.what()));
   }
@@ -148,6 +155,7 @@ void LoadTensors(const std::string& path, torch::serialize::InputArchive& archiv
   } catch (const std::exception& e) {
     Fail(path, "no model weights: " + FirstLine(e.what()));
   }
+  if (!names_value.isString()) Fail(path, "the model's tensor names are not text");
   const auto named = NamedTensors(module);
   std::vector<std::string> stored_names;
   {
@@ -269,10 +277,8 @@ TrainingProgress Load(OpenedCheckpoint& opened, const std::string& path,
   return opened.progress;
 }
 
-}  // namespace
-
-InferenceModel LoadModelForInference(const std::string& path) {
-  OpenedCheckpoint opened = Open(path);
+/// LoadModelForInference's work on an opened checkpoint.
+InferenceModel LoadForInference(OpenedCheckpoint& opened, const std::string& path) {
   InferenceModel result;
   result.config = opened.config;
   // Building the network draws initial weights from torch's generator: put its state back.
@@ -295,6 +301,18 @@ InferenceModel LoadModelForInference(const std::string& path) {
   result.network->eval();
   result.step = opened.progress.step;
   return result;
+}
+
+}  // namespace
+
+InferenceModel LoadModelForInference(const std::string& path) {
+  OpenedCheckpoint opened = Open(path);
+  return LoadForInference(opened, path);
+}
+
+InferenceModel LoadModelForInferenceFromBytes(const std::string& bytes, const std::string& name) {
+  OpenedCheckpoint opened = OpenBytes(bytes, name);
+  return LoadForInference(opened, name);
 }
 
 }  // namespace occplan::train

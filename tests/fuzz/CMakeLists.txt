@@ -96,6 +96,7 @@ if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/hypotheses_fuzz.cc")
                      LIBS -lyaml-cpp)
 endif()
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/checkpoint_fuzz.cc")
-  occplan_add_fuzzer(checkpoint MODULES scene perception model SOURCES src/train/checkpoint.cc
-                     TORCH LIBS -lyaml-cpp)
+  occplan_add_fuzzer(checkpoint MODULES scene perception model
+                     SOURCES src/train/checkpoint.cc src/train/archive_framing.cc TORCH
+                     LIBS -lyaml-cpp -lz)
 endif()

@@ -76,4 +76,8 @@ struct InferenceModel {
 /// on the CPU. Does not touch torch's generator state. Errors as LoadCheckpoint.
 InferenceModel LoadModelForInference(const std::string& path);
 
+/// LoadModelForInference on the bytes of a checkpoint file already read; `name` stands for the
+/// file in messages.
+InferenceModel LoadModelForInferenceFromBytes(const std::string& bytes, const std::string& name);
+
 }  // namespace occplan::train
