@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdint>
+#include <cstdlib>
 #include <initializer_list>
 #include <stdexcept>
 #include <string>
@@ -12,6 +13,26 @@
 #include "scene_input.h"
 
 namespace occplan::cli {
+
+/// A check that the value is a number > 0 (or >= 0 when `or_zero`), whose message names the rule
+/// and the value ("--threads: must be > 0, got '0'"); CLI11's own PositiveNumber and
+/// NonNegativeNumber print their range up to the largest double instead.
+inline CLI::Validator SignCheck(bool or_zero, const std::string& name) {
+  return CLI::Validator(
+      [or_zero](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (text.empty() || end != text.c_str() + text.size())
+          return "expected a number, got '" + text + "'";
+        if (!(or_zero ? v >= 0.0 : v > 0.0))
+          return std::string(or_zero ? "must be >= 0" : "must be > 0") + ", got '" + text + "'";
+        return "";
+      },
+      name);
+}
+/// Numbers > 0 (counts, thread numbers) and >= 0 (seeds, indices).
+inline const CLI::Validator kPositive = SignCheck(false, "POSITIVE");
+inline const CLI::Validator kNonNegative = SignCheck(true, "NON-NEGATIVE");
 
 /// Options shared by the commands that observe a scene.
 struct ObserveFlags {
@@ -24,7 +45,8 @@ struct ObserveFlags {
                     "Probability in [0, 1] that an agent other than the focal occluder occludes")
         ->capture_default_str();
     app->add_option("--seed", seed, "Seed of the draw of which agents occlude")
-        ->capture_default_str();
+        ->capture_default_str()
+        ->check(kNonNegative);
     app->add_option("--range", sensor_range_m, "Sensor range in metres")->capture_default_str();
   }
   ObservationOptions ToOptions() const {
@@ -42,7 +64,7 @@ struct InputFlags {
   void AddTo(CLI::App* app) {
     app->add_option("--record", options.record, "WOMD shards: index of the scenario record to read")
         ->capture_default_str()
-        ->check(CLI::NonNegativeNumber);
+        ->check(kNonNegative);
     app->add_flag("--global-frame", options.global_frame,
                   "WOMD: keep the file's global frame (default: ego-centred at the current step)");
     app->add_flag("--skip-bad", options.skip_bad,

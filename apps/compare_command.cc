@@ -143,10 +143,10 @@ std::vector<std::string> WriteComparePlots(const sim::ComparisonResult& result,
 
 int RunCompare(const CompareFlags& flags, const std::string& command_line) {
   if (flags.out_dir.empty()) throw std::runtime_error("--out DIR is required");
-  if (flags.scenarios.empty() && flags.generated <= 0)
-    throw std::runtime_error("nothing to compare: give --scenarios DIR|FILES and/or --generated N");
   if (flags.generated < 0)
     throw std::runtime_error(fmt::format("--generated {} must be >= 0", flags.generated));
+  if (flags.scenarios.empty() && flags.generated == 0)
+    throw std::runtime_error("nothing to compare: give --scenarios DIR|FILES and/or --generated N");
   if (flags.threads < 1) throw std::runtime_error(fmt::format("--threads {} must be >= 1", flags.threads));
   if (!(flags.occlusion_level >= 0.0 && flags.occlusion_level <= 1.0))
     throw std::runtime_error(
@@ -240,7 +240,8 @@ CLI::App* AddCompareCommand(CLI::App& app, std::function<int()>* handler) {
   cmd->add_option("--generated", flags->generated, "Also this many generated scenes")
       ->capture_default_str();
   cmd->add_option("--seed", flags->seed, "Seed of the first generated scene (then +1 each)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(kNonNegative);
   cmd->add_option("--predictors", flags->predictors, "Comma-separated predictor names")
       ->capture_default_str();
   cmd->add_option("--models", flags->models_dir,

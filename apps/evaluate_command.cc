@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_common.h"
 #include "occplan/eval/evaluator.h"
 #include "occplan/model/informer.h"
 #include "occplan/render/chart.h"
@@ -309,12 +310,12 @@ CLI::App* AddEvaluateCommand(CLI::App& app, std::function<int()>* handler) {
       ->capture_default_str();
   cmd->add_option("--samples", flags->samples, "Test samples per occlusion level")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--threshold", flags->threshold, "Occupancy above which an anchor is positive")
       ->capture_default_str();
   cmd->add_option("--threads", flags->threads, "Worker threads (results do not depend on it)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--womd", flags->womd, "Evaluate on WOMD shards (files or globs) instead");
   cmd->add_option("--split", flags->split,
                   "Which held-out seeds: test (for reporting) or validation (for choosing "

@@ -101,6 +101,13 @@ int Main(int argc, char** argv) {
       "occplan: occlusion-aware motion planning with non-redundant hidden-agent prediction"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "occplan 0.1.0");
+  // Usage errors are one line too, like every other error.
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    std::string message = e.what();
+    for (char& c : message)
+      if (c == '\n') c = ' ';
+    return "occplan: error: " + message + " (run with --help for more information)\n";
+  });
 
   // occplan run: the main job on the built-in default.
   CLI::App* run = app.add_subcommand(
@@ -115,7 +122,8 @@ int Main(int argc, char** argv) {
                   "straight, t-junction, intersection, parking-lot or random")
       ->capture_default_str();
   run->add_option("--scene-seed", run_scene_seed, "Seed of the generated scene")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(kNonNegative);
   run_flags.AddTo(run);
   run->add_option("--out", run_out, "Output directory")->capture_default_str();
   run->add_option("--predictors", run_predictors,
@@ -141,7 +149,8 @@ int Main(int argc, char** argv) {
                    "straight, t-junction, intersection, parking-lot or random")
       ->capture_default_str();
   generate->add_option("--seed", gen_seed, "Generator seed (same seed, same scene)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(kNonNegative);
   generate->add_option("--out", gen_out, "Output scenario file (.yaml)")->required();
 
   CLI::App* info =

@@ -168,7 +168,7 @@ CLI::App* AddPredictCommand(CLI::App& app, std::function<int()>* handler) {
       ->capture_default_str();
   cmd->add_option("--threads", flags->threads, "CPU threads for the network")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   flags->observe.AddTo(cmd);
   flags->input_flags.AddTo(cmd);
   cmd->callback([flags, handler] { *handler = [flags] { return RunPredict(*flags); }; });

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_common.h"
 #include "occplan/model/config.h"
 #include "occplan/train/trainer.h"
 
@@ -185,7 +186,7 @@ CLI::App* AddTrainCommand(CLI::App& app, std::function<int()>* handler) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--steps", flags->steps,
                   "Total optimiser steps (default: the config's train.steps)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--out", flags->out_dir,
                   "Output directory: checkpoint.pt, train_log.csv, config.yaml "
                   "(default: runs/<config name>)");
@@ -193,16 +194,17 @@ CLI::App* AddTrainCommand(CLI::App& app, std::function<int()>* handler) {
                 "Continue the run in --out from its checkpoint (same data, optimiser and step)");
   cmd->add_option("--threads", flags->threads, "Torch and sample-making threads")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--seed", flags->seed, "Replace the config's train.seed")
+      ->check(kNonNegative)
       ->each([flags](const std::string&) { flags->seed_given = true; });
   cmd->add_option("--stop-at", flags->stop_at,
                   "Stop with a checkpoint after this many steps (continue later with --resume)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--validation-samples", flags->validation_samples,
                   "Validation samples evaluated at each validation step (0: none)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   cmd->add_option("--womd", flags->womd_files,
                   "Train on WOMD TFRecord shards (files or glob patterns) instead of generated "
                   "scenes");
