@@ -20,6 +20,18 @@ std::uint64_t ParseSeed(const std::string& text, const std::string& input) {
   return std::stoull(text);
 }
 
+/// Throws naming the flag when a WOMD-only option is set for an input that is not WOMD (it would
+/// be ignored without a word).
+void CheckNoWomdOptions(const std::string& input, const SceneInputOptions& options) {
+  const char* flag = options.record != 0   ? "--record"
+                     : options.global_frame ? "--global-frame"
+                     : options.skip_bad     ? "--skip-bad"
+                                            : nullptr;
+  if (flag != nullptr)
+    throw std::runtime_error(input + ": " + flag +
+                             " applies to WOMD inputs (.tfrecord files and globs) only");
+}
+
 }  // namespace
 
 std::string LowerExtension(const std::string& path) {
@@ -72,6 +84,7 @@ Scene LoadSceneInput(const std::string& input, const SceneInputOptions& options)
     const auto colon = rest.find(':');
     if (colon == std::string::npos)
       throw std::runtime_error(input + ": expected generated:LAYOUT:SEED");
+    CheckNoWomdOptions(input, options);
     GeneratorOptions generator;
     const std::string layout = rest.substr(0, colon);
     if (layout != "random") generator.layout = ParseLayoutKind(layout);
@@ -100,6 +113,7 @@ Scene LoadSceneInput(const std::string& input, const SceneInputOptions& options)
   if (!known)
     throw std::runtime_error(input + ": unknown input format '" + ext +
                              "' (known: .yaml, .yml, .tfrecord, .xml, generated:LAYOUT:SEED)");
+  if (ext != ".tfrecord") CheckNoWomdOptions(input, options);
   std::error_code ec;
   if (!fs::exists(input, ec)) throw std::runtime_error(input + ": no such file");
   if (fs::is_directory(input, ec)) throw std::runtime_error(input + ": is a directory, not a file");

@@ -34,7 +34,8 @@ std::int64_t ForEachWomdScene(const std::string& input, const SceneInputOptions&
 ///   FILE.xml                  a CommonRoad 2020a scenario;
 ///   generated:LAYOUT:SEED     a scene from the procedural generator (LAYOUT: straight,
 ///                             t-junction, intersection, parking-lot, or random).
-/// Throws std::runtime_error with one line naming the input and what is wrong.
+/// Throws std::runtime_error with one line naming the input and what is wrong, also when a
+/// WOMD-only option (record, global_frame, skip_bad) is set for an input that is not WOMD.
 Scene LoadSceneInput(const std::string& input, const SceneInputOptions& options = {});
 
 /// Lower-case extension of a path, with its dot ("" when none).
