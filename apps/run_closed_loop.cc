@@ -42,10 +42,16 @@ void CheckRunClosedLoopFlags(const RunClosedLoopFlags& flags) {
     if (std::find(known.begin(), known.end(), p) == known.end())
       throw std::runtime_error(
           fmt::format("--predictors: '{}' is unknown (use {})", p, JoinNames(known)));
-    if (IsLearned(p) && !std::filesystem::is_regular_file(Checkpoint(flags, p)))
+    if (!IsLearned(p)) continue;
+    if (!std::filesystem::is_regular_file(Checkpoint(flags, p)))
       throw std::runtime_error(fmt::format(
           "--predictors {} needs {} (--models DIR holds NAME-small.pt checkpoints)", p,
           Checkpoint(flags, p)));
+    // A checkpoint that does not load, or holds the other model, fails here: before anything
+    // is written.
+    HypothesisPredictorOptions options;
+    options.checkpoint = Checkpoint(flags, p);
+    MakeHypothesisPredictor(p, options);
   }
   if (!(flags.duration_s >= 0.0) || !std::isfinite(flags.duration_s))
     throw std::runtime_error(

@@ -24,8 +24,8 @@ struct RunClosedLoopFlags {
   double sensor_range_m = 50.0;
 };
 
-/// Throws std::runtime_error naming the flag for an unknown predictor, a missing checkpoint or a
-/// negative duration (before anything runs).
+/// Throws naming the flag or the file for an unknown predictor, a missing checkpoint, one that
+/// does not load or holds the other model, or a negative duration (before anything runs).
 void CheckRunClosedLoopFlags(const RunClosedLoopFlags& flags);
 
 /// Simulates `scene` closed loop once per predictor (deterministic episodes, docs/simulation.md)
