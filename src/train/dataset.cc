@@ -106,7 +106,14 @@ SampleSource::SampleSource(Split split, DataOptions options)
     if (womd_scenes_.empty()) {
       std::string files;
       for (const std::string& f : options_.womd_files) files += (files.empty() ? "" : ", ") + f;
-      throw std::invalid_argument("SampleSource: no WOMD scene could be loaded from " + files);
+      // Skipped records (skip-bad mode) say why: name the first.
+      const std::string why =
+          womd_report_.errors.empty()
+              ? ""
+              : " (" + std::to_string(womd_report_.errors.size()) +
+                    " record(s) skipped; first: " + womd_report_.errors.front() + ")";
+      throw std::invalid_argument("SampleSource: no WOMD scene could be loaded from " + files +
+                                  why);
     }
   }
 }

@@ -574,8 +574,13 @@ TrainResult Train(const TrainOptions& options) {
   const std::string exists_message = "train: " + result.checkpoint_path +
                                      " exists; pass --resume to continue that run or choose "
                                      "another --out";
+  if (group) CheckRanksShareSettings(RunSettings(config, options), *group);
+  // The data is read and the checkpoint checked before out_dir is made: a bad shard or a
+  // missing checkpoint leaves nothing behind.
+  const SampleSource train_source(Split::kTrain, options.data);
+  std::optional<SampleSource> validation_source;
+  if (options.validation_samples > 0) validation_source.emplace(Split::kValidation, options.data);
   if (!group) {
-    std::filesystem::create_directories(options.out_dir);
     if (options.resume) {
       check_schedule(ReadCheckpointConfig(result.checkpoint_path));
       progress = LoadCheckpoint(result.checkpoint_path, config, network, &optimizer);
@@ -583,8 +588,8 @@ TrainResult Train(const TrainOptions& options) {
     } else if (std::filesystem::exists(result.checkpoint_path)) {
       throw std::runtime_error(exists_message);
     }
+    std::filesystem::create_directories(options.out_dir);
   } else {
-    CheckRanksShareSettings(RunSettings(config, options), *group);
     // Rank 0 prepares the output directory and reads the checkpoint; every rank then starts
     // from the same bytes. The first byte says how: F fresh, R resume (the checkpoint
     // follows), E rank 0 failed (its message follows).
@@ -592,7 +597,6 @@ TrainResult Train(const TrainOptions& options) {
     std::exception_ptr failure;
     if (writer) {
       try {
-        std::filesystem::create_directories(options.out_dir);
         if (options.resume) {
           if (!std::filesystem::exists(result.checkpoint_path))
             throw std::runtime_error("checkpoint " + result.checkpoint_path +
@@ -603,6 +607,7 @@ TrainResult Train(const TrainOptions& options) {
         } else {
           start = "F";
         }
+        std::filesystem::create_directories(options.out_dir);
       } catch (const std::exception& e) {
         failure = std::current_exception();
         std::string message = e.what();
@@ -632,10 +637,6 @@ TrainResult Train(const TrainOptions& options) {
   std::optional<CsvLog> log;
   if (writer) log.emplace(result.log_path, options.resume, progress.step);
   result.first_step = progress.step;
-
-  const SampleSource train_source(Split::kTrain, options.data);
-  std::optional<SampleSource> validation_source;
-  if (options.validation_samples > 0) validation_source.emplace(Split::kValidation, options.data);
 
   Progress display(options.progress && writer, options.log_interval);
   const std::string batch_text =
