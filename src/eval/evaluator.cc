@@ -409,7 +409,27 @@ Confusion ConfusionFrom(const Json& j, const std::string& source, const std::str
   } catch (const std::exception&) {
     Bad(source, path + " holds a non-integer");
   }
+  if (c.tp < 0 || c.fp < 0 || c.fn < 0 || c.tn < 0) Bad(source, path + " holds a negative count");
   return c;
+}
+
+/// A count or a sum of distances: a number >= 0.
+template <typename T>
+T NonNegative(const Json& j, const char* key, const std::string& source, const std::string& path) {
+  const T v = Get<T>(j, key, source, path);
+  if (!(v >= 0)) Bad(source, path + "." + key + " is " + Json(v).dump() + ", must be >= 0");
+  return v;
+}
+
+/// A pair [occluded, observed] of numbers >= 0.
+template <typename T>
+std::vector<T> NonNegativePair(const Json& j, const char* key, const std::string& source,
+                               const std::string& path) {
+  const std::vector<T> v = Get<std::vector<T>>(j, key, source, path);
+  if (v.size() != 2) Bad(source, path + "." + key + " is not [occluded, observed]");
+  for (const T x : v)
+    if (!(x >= 0)) Bad(source, path + "." + key + " holds " + Json(x).dump() + ", must be >= 0");
+  return v;
 }
 
 }  // namespace
@@ -483,6 +503,13 @@ PartialEvaluation PartialEvaluationFromJson(const std::string& text, const std::
   p.batch_size = Get<int>(j, "batch_size", source, "");
   if (p.samples < 1 || p.batch_size < 1 || p.levels.empty())
     Bad(source, "samples, batch_size and levels must be positive / non-empty");
+  for (const double level : p.levels)
+    if (!(level >= 0.0 && level <= 1.0))
+      Bad(source, ".levels holds " + Json(level).dump() + ", outside [0, 1]");
+  for (const double d : p.tolerances_m)
+    if (!(d >= 0.0)) Bad(source, ".tolerances_m holds " + Json(d).dump() + ", must be >= 0");
+  if (!(p.threshold >= 0.0 && p.threshold <= 1.0))
+    Bad(source, ".threshold is " + Json(p.threshold).dump() + ", outside [0, 1]");
   p.split = Get<std::string>(j, "split", source, "");
   p.data_label = Get<std::string>(j, "data", source, "");
   const Json& shard = Field(j, "shard", source, "");
@@ -508,15 +535,13 @@ PartialEvaluation PartialEvaluationFromJson(const std::string& text, const std::
           ConfusionFrom(confusion[k], source, path + ".confusion[" + std::to_string(k) + "]");
     f.figures.confusion_2m = ConfusionFrom(Field(b, "confusion_2m", source, path), source,
                                            path + ".confusion_2m");
-    f.figures.positives = Get<std::int64_t>(b, "positives", source, path);
-    f.figures.hidden_agents = Get<std::int64_t>(b, "hidden_agents", source, path);
-    f.figures.duplicates = Get<std::int64_t>(b, "duplicates", source, path);
-    const auto ade = Get<std::vector<double>>(b, "ade_sums", source, path);
-    const auto fde = Get<std::vector<double>>(b, "fde_sums", source, path);
-    const auto ade_n = Get<std::vector<std::int64_t>>(b, "ade_counts", source, path);
-    const auto fde_n = Get<std::vector<std::int64_t>>(b, "fde_counts", source, path);
-    if (ade.size() != 2 || fde.size() != 2 || ade_n.size() != 2 || fde_n.size() != 2)
-      Bad(source, path + ": ade/fde sums and counts must be [occluded, observed]");
+    f.figures.positives = NonNegative<std::int64_t>(b, "positives", source, path);
+    f.figures.hidden_agents = NonNegative<std::int64_t>(b, "hidden_agents", source, path);
+    f.figures.duplicates = NonNegative<std::int64_t>(b, "duplicates", source, path);
+    const auto ade = NonNegativePair<double>(b, "ade_sums", source, path);
+    const auto fde = NonNegativePair<double>(b, "fde_sums", source, path);
+    const auto ade_n = NonNegativePair<std::int64_t>(b, "ade_counts", source, path);
+    const auto fde_n = NonNegativePair<std::int64_t>(b, "fde_counts", source, path);
     f.figures.ade_occluded_sum = ade[0];
     f.figures.ade_observed_sum = ade[1];
     f.figures.fde_occluded_sum = fde[0];
