@@ -1,9 +1,11 @@
 #include "occplan/womd/convert.h"
 
 #include <google/protobuf/arena.h>
+#include <google/protobuf/unknown_field_set.h>
 
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <utility>
 
 #include "occplan/scene/geometry.h"
@@ -29,9 +31,22 @@ AgentType ToAgentType(pb::Track::ObjectType type) {
     case pb::Track::TYPE_UNSET:
       break;
   }
-  // TYPE_UNSET (and, proto2 enums being closed, any value the schema lacks, which the parser
-  // keeps as an unknown field so the field reads as unset) is an agent of unknown class.
+  // TYPE_UNSET is an agent of unknown class. (A value the schema lacks reads as unset too,
+  // proto2 enums being closed; ScenarioToScene rejects it, see UnknownObjectType.)
   return AgentType::kOther;
+}
+
+/// The object_type of `track` when it is a value the schema lacks: proto2 enums are closed, so
+/// the parser keeps such a value as an unknown field and the field reads as TYPE_UNSET.
+std::optional<std::int64_t> UnknownObjectType(const pb::Track& track) {
+  const google::protobuf::UnknownFieldSet& unknown = track.unknown_fields();
+  for (int i = 0; i < unknown.field_count(); ++i) {
+    const google::protobuf::UnknownField& field = unknown.field(i);
+    if (field.number() == pb::Track::kObjectTypeFieldNumber &&
+        field.type() == google::protobuf::UnknownField::TYPE_VARINT)
+      return static_cast<std::int64_t>(field.varint());
+  }
+  return std::nullopt;
 }
 
 pb::Track::ObjectType ToObjectType(AgentType type) {
@@ -209,6 +224,11 @@ Scene ScenarioToScene(const std::string& serialized_scenario, const WomdConvertO
 
   d.tracks.reserve(static_cast<std::size_t>(scenario->tracks_size()));
   for (const pb::Track& in : scenario->tracks()) {
+    if (const std::optional<std::int64_t> type = UnknownObjectType(in))
+      throw WomdError(where + " track " + std::to_string(d.tracks.size()) + " (id " +
+                      std::to_string(in.id()) + "): object_type " + std::to_string(*type) +
+                      " is not a WOMD object type (0 unset, 1 vehicle, 2 pedestrian, 3 cyclist, "
+                      "4 other)");
     Track track;
     track.id = in.id();
     track.type = ToAgentType(in.object_type());
