@@ -362,6 +362,16 @@ ModelConfig LoadModelConfigYaml(const std::string& path) {
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw std::invalid_argument(path + ": error while reading the file");
+  // A file without a single setting is an emptied or truncated file, not a choice of the
+  // defaults (a preset names at least its variant).
+  bool has_setting = false;
+  try {
+    has_setting = !YAML::Load(text.str()).IsNull();
+  } catch (const YAML::Exception&) {
+    has_setting = true;  // ParseModelConfigYaml reports the syntax error with its line
+  }
+  if (!has_setting)
+    throw std::invalid_argument(path + ": no model settings in the file (empty, or comments only)");
   return ParseModelConfigYaml(text.str(), path);
 }
 

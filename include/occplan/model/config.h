@@ -140,7 +140,8 @@ void ValidateModelConfig(const ModelConfig& config);
 /// Strict: an unknown or repeated key, a wrong type or an out-of-range value throws
 /// std::invalid_argument with "source_name:line: field ... value".
 ModelConfig ParseModelConfigYaml(const std::string& yaml_text, const std::string& source_name);
-/// Reads and parses a file (errors name the path); throws std::invalid_argument when unreadable.
+/// Reads and parses a file (errors name the path); throws std::invalid_argument when unreadable
+/// or when the file holds no setting at all (empty, or comments only: an emptied file).
 ModelConfig LoadModelConfigYaml(const std::string& path);
 /// Every field, as YAML that ParseModelConfigYaml reads back to an identical config.
 std::string ModelConfigToYaml(const ModelConfig& config);
