@@ -41,3 +41,8 @@ add_subdirectory(fuzz)
 if(TARGET train_distributed_test)
   add_dependencies(train_distributed_test occplan_cli)
 endif()
+
+# The bad-input catalogue runs the occplan binary on every row.
+if(TARGET bad_input_catalogue_test)
+  add_dependencies(bad_input_catalogue_test occplan_cli)
+endif()
