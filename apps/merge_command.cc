@@ -37,7 +37,12 @@ CLI::App* AddMergeCommand(CLI::App& app, std::function<int()>* handler) {
         std::stringstream text;
         text << file.rdbuf();
         // The kind decides the reader; each reader then checks the whole file.
-        const nlohmann::json j = nlohmann::json::parse(text.str(), nullptr, false);
+        nlohmann::json j;
+        try {
+          j = nlohmann::json::parse(text.str());
+        } catch (const nlohmann::json::parse_error& e) {
+          throw std::runtime_error(path + ": not JSON (" + e.what() + ")");
+        }
         const std::string this_kind =
             j.is_object() && j.contains("kind") && j["kind"].is_string() ? j["kind"].get<std::string>()
                                                                          : "";

@@ -657,7 +657,7 @@ const std::vector<Row>& Rows() {
                  },
                  {"given twice"}, {"merged"}});
     r.push_back({"PartialNotAPartial", MergeOf("{\"rows\": []}"),
-                 {"partial.json", "not an occplan partial evaluation"}, {"merged"}});
+                 {"partial.json", "not a partial result of occplan evaluate or compare"}, {"merged"}});
 
     // --- numeric flags out of range -------------------------------------------------------
     const auto info = [](Args flags) {
