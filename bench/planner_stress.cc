@@ -26,6 +26,9 @@
 #include <string>
 #include <vector>
 
+#include <sys/resource.h>
+#include <time.h>
+
 #include "occplan/model/informer.h"
 #include "occplan/perception/observation.h"
 #include "occplan/planners/planner.h"
@@ -47,16 +50,38 @@ double Quantile(std::vector<double> v, double q) {
   return v[lo] + (at - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
+/// CPU time this process has used, in milliseconds.
+double ProcessCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
+
+/// Times this process was taken off the CPU against its will (another process ran).
+long InvoluntarySwitches() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_nivcsw;
+}
+
 /// One PlanTrajectory call, timed; `error` holds an exception's text (a hard failure).
 struct Timed {
   planners::PlanResult plan;
+  /// Wall-clock time of the call (what the deadline is about).
   double wall_ms = 0.0;
+  /// CPU time of the call: the planner's own work. Wall − CPU is time the machine gave to
+  /// other processes (a loaded machine), which no planner can make up.
+  double cpu_ms = 0.0;
+  /// Involuntary context switches during the call.
+  long preemptions = 0;
   std::string error;
 };
 
 Timed TimedPlan(const Scene& scene, const HypothesisSet& set,
                 const planners::PlannerOptions& options) {
   Timed t;
+  const long switches = InvoluntarySwitches();
+  const double cpu = ProcessCpuMs();
   const Clock::time_point start = Clock::now();
   try {
     t.plan = planners::PlanTrajectory(scene, set, options);
@@ -66,6 +91,8 @@ Timed TimedPlan(const Scene& scene, const HypothesisSet& set,
     t.error = "unknown exception";
   }
   t.wall_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  t.cpu_ms = ProcessCpuMs() - cpu;
+  t.preemptions = InvoluntarySwitches() - switches;
   return t;
 }
 
@@ -163,10 +190,10 @@ int main(int argc, char** argv) {
   std::uniform_real_distribution<double> deadline_draw(10.0, 100.0);
   const planners::PlannerOptions defaults;
   const planners::VehicleLimits& limits = defaults.sampler.limits;
-  std::vector<double> overrun_ms, wall_ms;
+  std::vector<double> overrun_ms, wall_ms, cpu_overrun_ms;
   /// The cycles over deadline + 5 ms, with their stage times (where the time went).
   nlohmann::ordered_json late_cycles = nlohmann::ordered_json::array();
-  int exceptions = 0, bad_trajectories = 0, fallbacks = 0, late = 0;
+  int exceptions = 0, bad_trajectories = 0, fallbacks = 0, late = 0, cpu_late = 0;
   double worst_overrun_ms = -std::numeric_limits<double>::infinity();
   std::string worst_overrun_case, first_failure;
   const Clock::time_point started = Clock::now();
@@ -183,6 +210,8 @@ int main(int argc, char** argv) {
     wall_ms.push_back(t.wall_ms);
     const double over = t.wall_ms - options.deadline_ms;
     overrun_ms.push_back(over);
+    cpu_overrun_ms.push_back(t.cpu_ms - options.deadline_ms);
+    cpu_late += t.cpu_ms - options.deadline_ms > 5.0;
     if (over > 5.0) {
       ++late;
       const planners::PlanLoad& l = t.plan.load;
@@ -190,6 +219,8 @@ int main(int argc, char** argv) {
                              {"predictor", names[which]},
                              {"deadline_ms", options.deadline_ms},
                              {"wall_ms", t.wall_ms},
+                             {"cpu_ms", t.cpu_ms},
+                             {"preemptions", t.preemptions},
                              {"status", planners::PlanStatusName(t.plan.status)},
                              {"collision_objects", l.collision_objects},
                              {"world_build_ms", l.world_build_ms},
@@ -231,6 +262,10 @@ int main(int argc, char** argv) {
               "%d cycles over deadline + 5 ms\n",
               Quantile(overrun_ms, 0.5), Quantile(overrun_ms, 0.99), worst_overrun_ms,
               worst_overrun_case.c_str(), late);
+  std::printf("  CPU time − deadline: median %.2f ms, p99 %.2f ms, max %.2f ms; %d cycles over "
+              "deadline + 5 ms in CPU time alone\n",
+              Quantile(cpu_overrun_ms, 0.5), Quantile(cpu_overrun_ms, 0.99),
+              *std::max_element(cpu_overrun_ms.begin(), cpu_overrun_ms.end()), cpu_late);
   if (!first_failure.empty()) std::printf("  first hard failure: %s\n", first_failure.c_str());
 
   // The edge cases, on the default scene (generator seed 1), deadline 100 ms.
@@ -283,6 +318,10 @@ int main(int argc, char** argv) {
                        {"max", worst_overrun_ms},
                        {"max_case", worst_overrun_case}};
     j["cycles_over_deadline_plus_5ms"] = late;
+    j["cpu_overrun_ms"] = {{"median", Quantile(cpu_overrun_ms, 0.5)},
+                           {"p99", Quantile(cpu_overrun_ms, 0.99)},
+                           {"max", *std::max_element(cpu_overrun_ms.begin(), cpu_overrun_ms.end())}};
+    j["cycles_over_deadline_plus_5ms_cpu"] = cpu_late;
     j["wall_ms_median"] = Quantile(wall_ms, 0.5);
     j["late_cycles"] = late_cycles;
     j["edge_cases"] = edges;

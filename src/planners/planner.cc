@@ -3,6 +3,7 @@
 #include "occplan/planners/planner.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -260,17 +261,51 @@ double CoLocatedModeProbability(const Hypothesis& hypothesis, int mode, int step
 
 namespace {
 
-/// BuildCollisionWorld that stops adding hypotheses once the clock passes `stop_at`; then
-/// `*built` < set.hypotheses.size() is the count it took (map obstacles always go in).
+/// The broad phase's build time [ms] for n objects: cost · n · log2(n), FCL's top-down tree
+/// build. `cost` is learnt from this process's own builds (BroadPhaseCost), because it differs by
+/// machine and load (about 0.1–0.4 µs per object and level on the 2-core reference VM).
+double BroadPhaseBuildMs(double cost, std::size_t n) {
+  const double objects = static_cast<double>(n);
+  return objects < 2.0 ? 0.0 : cost * objects * std::log2(objects);
+}
+
+/// The broad phase's cost per object and tree level [ms], as measured: an exponential average
+/// over the builds of at least 1,000 objects this process made, starting from a pessimistic
+/// value. Shared by all threads (relaxed: a stale value only moves a cut by a few objects). It
+/// decides only where a world build that would miss the deadline is cut, which deterministic
+/// closed-loop runs (deadline 10⁶ ms) never do, so their results do not depend on it.
+std::atomic<double>& BroadPhaseCost() {
+  static std::atomic<double> cost{0.5e-3};
+  return cost;
+}
+
+void LearnBroadPhaseCost(std::size_t objects, double build_ms) {
+  if (objects < 1000 || !(build_ms > 0.0)) return;
+  const double measured = build_ms / (static_cast<double>(objects) *
+                                      std::log2(static_cast<double>(objects)));
+  std::atomic<double>& cost = BroadPhaseCost();
+  cost.store(0.7 * cost.load(std::memory_order_relaxed) + 0.3 * measured,
+             std::memory_order_relaxed);
+}
+
+/// BuildCollisionWorld that stops adding hypotheses when the objects so far, plus the broad
+/// phase's build time for them (BroadPhaseBuildMs), would pass `stop_at`; then `*built` <
+/// set.hypotheses.size() is the count it took (map obstacles always go in).
 collision::CollisionWorld BuildCollisionWorldUntil(const Scene& scene, const HypothesisSet& set,
                                                    const collision::CollisionWorldOptions& options,
                                                    Clock::time_point stop_at,
                                                    std::size_t* built) {
   ValidateHypothesisSet(set);
   std::vector<collision::WorldObject> objects = MapObstacleObjects(scene.map_features(), options);
+  const double cost = BroadPhaseCost().load(std::memory_order_relaxed);
+  const auto would_pass_stop = [&](std::size_t n) {
+    return Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                              std::chrono::duration<double, std::milli>(BroadPhaseBuildMs(cost, n))) >
+           stop_at;
+  };
   std::size_t h = 0;
   for (; h < set.hypotheses.size(); ++h) {
-    if (Clock::now() > stop_at) break;
+    if (would_pass_stop(objects.size())) break;
     const Hypothesis& hypothesis = set.hypotheses[h];
     if (hypothesis.track_index == scene.sdc_index()) continue;  // the ego never blocks itself
     for (std::size_t m = 0; m < hypothesis.modes.size(); ++m) {
@@ -292,7 +327,11 @@ collision::CollisionWorld BuildCollisionWorldUntil(const Scene& scene, const Hyp
     }
   }
   *built = h;
-  return collision::CollisionWorld(std::move(objects), options);
+  const std::size_t count = objects.size();
+  const Clock::time_point build_start = Clock::now();
+  collision::CollisionWorld world(std::move(objects), options);
+  LearnBroadPhaseCost(count, MillisecondsSince(build_start));
+  return world;
 }
 
 }  // namespace
