@@ -1,6 +1,6 @@
 // planner_stress: the planner's fault figures (docs/reliability.md, "Planner under stress").
 //
-//   planner_stress [--cycles N] [--seed S] [--models DIR] [--json FILE]
+//   planner_stress [--cycles N] [--seed S] [--models DIR] [--json FILE] [--from K]
 //
 // N randomised cycles: generated scene S + i, predictor none / oracle / worst-case /
 // matchinformer in turn (matchinformer when DIR/matchinformer-small.pt exists), a deadline drawn
@@ -50,10 +50,10 @@ double Quantile(std::vector<double> v, double q) {
   return v[lo] + (at - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
-/// CPU time this process has used, in milliseconds.
-double ProcessCpuMs() {
+/// CPU time this thread (the planner runs on it alone) has used, in milliseconds.
+double ThreadCpuMs() {
   timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
   return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
 }
 
@@ -69,7 +69,7 @@ struct Timed {
   planners::PlanResult plan;
   /// Wall-clock time of the call (what the deadline is about).
   double wall_ms = 0.0;
-  /// CPU time of the call: the planner's own work. Wall − CPU is time the machine gave to
+  /// CPU time of the call on this thread: the planner's own work. Wall − CPU is time the machine gave to
   /// other processes (a loaded machine), which no planner can make up.
   double cpu_ms = 0.0;
   /// Involuntary context switches during the call.
@@ -81,7 +81,7 @@ Timed TimedPlan(const Scene& scene, const HypothesisSet& set,
                 const planners::PlannerOptions& options) {
   Timed t;
   const long switches = InvoluntarySwitches();
-  const double cpu = ProcessCpuMs();
+  const double cpu = ThreadCpuMs();
   const Clock::time_point start = Clock::now();
   try {
     t.plan = planners::PlanTrajectory(scene, set, options);
@@ -91,7 +91,7 @@ Timed TimedPlan(const Scene& scene, const HypothesisSet& set,
     t.error = "unknown exception";
   }
   t.wall_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-  t.cpu_ms = ProcessCpuMs() - cpu;
+  t.cpu_ms = ThreadCpuMs() - cpu;
   t.preemptions = InvoluntarySwitches() - switches;
   return t;
 }
@@ -143,6 +143,7 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 1;
   std::string models = std::string(OCCPLAN_SOURCE_DIR) + "/models";
   std::string json_path;
+  int from = 0;  // --from K: run only cycles K.. (the deadlines drawn as in the whole run)
   for (int i = 1; i < argc; ++i) {
     const std::string flag = argv[i];
     auto value = [&]() -> std::string {
@@ -159,6 +160,8 @@ int main(int argc, char** argv) {
         seed = std::stoull(value());
       } else if (flag == "--models") {
         models = value();
+      } else if (flag == "--from") {
+        from = std::stoi(value());
       } else if (flag == "--json") {
         json_path = value();
       } else {
@@ -198,6 +201,10 @@ int main(int argc, char** argv) {
   std::string worst_overrun_case, first_failure;
   const Clock::time_point started = Clock::now();
   for (int i = 0; i < cycles; ++i) {
+    if (i < from) {  // replaying part of a run: the same scenes, predictors and deadlines
+      deadline_draw(rng);
+      continue;
+    }
     const std::uint64_t scene_seed = seed + static_cast<std::uint64_t>(i);
     const Scene scene = GenerateScene(GeneratorOptions{}, scene_seed);
     const std::size_t which = static_cast<std::size_t>(i) % predictors.size();
@@ -226,7 +233,10 @@ int main(int argc, char** argv) {
                              {"world_build_ms", l.world_build_ms},
                              {"sampling_ms", l.sampling_ms},
                              {"refinement_ms", l.refinement_ms},
-                             {"total_ms", l.total_ms}});
+                             {"total_ms", l.total_ms},
+                             {"refinement_iterations", l.refinement_iterations},
+                             {"refinement_status", t.plan.refinement_status},
+                             {"reason", t.plan.reason}});
     }
     if (over > worst_overrun_ms) {
       worst_overrun_ms = over;

@@ -1,6 +1,7 @@
 // The Ipopt backend: the refinement NLP as an Ipopt::TNLP with the exact Hessian of the
 // Lagrangian, started from the warm start (warm_start_init_point), adaptive barrier update.
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdarg>
@@ -44,6 +45,29 @@ class CapturingJournal : public Ipopt::Journal {
   std::string* text_;
 };
 
+/// The duration [s] of a solve's first iteration (its first factorisation included), learnt
+/// from this process's solves: an exponential average starting from a pessimistic 20 ms. The
+/// time-limit check after iteration 0 has no iteration of this solve to go by and uses it.
+/// Shared by all threads (relaxed: a stale value moves one stop decision by one iteration). Only
+/// time limits depend on it, and deterministic closed-loop runs set none that binds.
+std::atomic<double>& FirstIterationSeconds() {
+  static std::atomic<double> seconds{0.020};
+  return seconds;
+}
+
+/// The time [s] from the start of Refine to Ipopt's iteration 0 (the NLP, the application, the
+/// initial point's evaluations and factorisation), learnt the same way from 5 ms. A solve whose
+/// limit is below this plus one first iteration is not started: it could only overrun.
+std::atomic<double>& SetUpSeconds() {
+  static std::atomic<double> seconds{0.005};
+  return seconds;
+}
+
+void Learn(std::atomic<double>& learnt, double seconds) {
+  learnt.store(0.8 * learnt.load(std::memory_order_relaxed) + 0.2 * seconds,
+               std::memory_order_relaxed);
+}
+
 class RefinementTnlp : public Ipopt::TNLP {
  public:
   explicit RefinementTnlp(const RefinementNlp& nlp) : nlp_(nlp) {}
@@ -85,16 +109,19 @@ class RefinementTnlp : public Ipopt::TNLP {
   }
 
   bool eval_f(Index, const Number* x, bool, Number& obj_value) override {
+    if (PastTimeLimit()) return false;
     obj_value = nlp_.Cost(x);
     return std::isfinite(obj_value);
   }
 
   bool eval_grad_f(Index, const Number* x, bool, Number* grad_f) override {
+    if (PastTimeLimit()) return false;
     nlp_.CostGradient(x, grad_f);
     return true;
   }
 
   bool eval_g(Index, const Number* x, bool, Index, Number* g) override {
+    if (PastTimeLimit()) return false;
     nlp_.Constraints(x, g);
     return true;
   }
@@ -109,6 +136,7 @@ class RefinementTnlp : public Ipopt::TNLP {
       }
       return true;
     }
+    if (PastTimeLimit()) return false;
     nlp_.JacobianValues(x, values);
     return true;
   }
@@ -123,6 +151,7 @@ class RefinementTnlp : public Ipopt::TNLP {
       }
       return true;
     }
+    if (PastTimeLimit()) return false;
     nlp_.HessianValues(x, obj_factor, lambda, values);
     return true;
   }
@@ -141,17 +170,37 @@ class RefinementTnlp : public Ipopt::TNLP {
     // Stop here instead when another iteration as long as the longest so far would end past
     // the limit.
     const auto now = std::chrono::steady_clock::now();
+    if (iter == 0) Learn(SetUpSeconds(), std::chrono::duration<double>(now - started_).count());
+    if (iter == 1)
+      Learn(FirstIterationSeconds(), std::chrono::duration<double>(now - last_callback_).count());
     if (iter > 0) longest_iteration_ = std::max(longest_iteration_, now - last_callback_);
     last_callback_ = now;
-    if (now + longest_iteration_ > time_limit_) {
+    const std::chrono::steady_clock::duration next =
+        iter > 0 ? longest_iteration_
+                 : std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                       std::chrono::duration<double>(
+                           FirstIterationSeconds().load(std::memory_order_relaxed)));
+    if (now + next > time_limit_) {
       stopped_for_time_ = true;
       return false;
     }
     return true;
   }
 
-  /// The wall-clock time by which the solve must have ended.
-  void set_time_limit(std::chrono::steady_clock::time_point limit) { time_limit_ = limit; }
+  /// The wall-clock time by which the solve must have ended, and when Refine started.
+  void set_time_limit(std::chrono::steady_clock::time_point started,
+                      std::chrono::steady_clock::time_point limit) {
+    started_ = started;
+    time_limit_ = limit;
+  }
+  /// True once the time limit has passed; then the solve is stopped for it. Checked in every
+  /// evaluation too, because one iteration (a line search, the restoration phase) can call them
+  /// many times between two intermediate_callback calls: refusing them ends the solve at once.
+  bool PastTimeLimit() {
+    if (std::chrono::steady_clock::now() <= time_limit_) return false;
+    stopped_for_time_ = true;
+    return true;
+  }
   /// True when intermediate_callback stopped the solve for the time limit.
   bool stopped_for_time() const { return stopped_for_time_; }
 
@@ -162,6 +211,7 @@ class RefinementTnlp : public Ipopt::TNLP {
   const RefinementNlp& nlp_;
   std::vector<double> final_point_;
   int iterations_ = 0;
+  std::chrono::steady_clock::time_point started_;
   std::chrono::steady_clock::time_point time_limit_ = std::chrono::steady_clock::time_point::max();
   std::chrono::steady_clock::time_point last_callback_;
   std::chrono::steady_clock::duration longest_iteration_{0};
@@ -261,6 +311,15 @@ class IpoptRefiner : public Refiner {
                           const RefinementOptions& options) const override {
     const auto started = std::chrono::steady_clock::now();
     const RefinementNlp nlp(problem, options);
+    const double one_iteration_s = SetUpSeconds().load(std::memory_order_relaxed) +
+                                   FirstIterationSeconds().load(std::memory_order_relaxed);
+    if (options.max_wall_time_s < one_iteration_s)
+      return FinishRefinement(nlp, problem, options, RefinementStatus::kTimeLimit, {},
+                              "ipopt: not started: the time limit of " +
+                                  std::to_string(1e3 * options.max_wall_time_s) +
+                                  " ms is below the set-up and first iteration (" +
+                                  std::to_string(1e3 * one_iteration_s) + " ms, learnt)",
+                              0, started);
     if (auto refused = RefuseInfeasibleStart(nlp, problem, options, "ipopt", started))
       return *refused;
 
@@ -296,7 +355,8 @@ class IpoptRefiner : public Refiner {
     }
 
     Ipopt::SmartPtr<RefinementTnlp> tnlp = new RefinementTnlp(nlp);
-    tnlp->set_time_limit(started + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+    tnlp->set_time_limit(started,
+                         started + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                        std::chrono::duration<double>(options.max_wall_time_s)));
     // MUMPS (sequential, through Ipopt) keeps global state and is not thread-safe: solves from
     // several threads (a parallel comparison) take turns.
@@ -305,7 +365,10 @@ class IpoptRefiner : public Refiner {
     const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(tnlp);
     lock.unlock();
     const RefinementStatus refinement_status =
-        status == Ipopt::User_Requested_Stop && tnlp->stopped_for_time()
+        // A solve stopped for time ends as the callback's User_Requested_Stop or, when an
+        // evaluation was refused, as whatever Ipopt makes of that (restoration failed, ...).
+        tnlp->stopped_for_time() && status != Ipopt::Solve_Succeeded &&
+                status != Ipopt::Solved_To_Acceptable_Level
             ? RefinementStatus::kTimeLimit
             : StatusOf(status);
     RefinementResult result =
