@@ -36,7 +36,11 @@ endif()
 #                    [GENERATED_FROM <target>...] [LIBS <-l...>])
 # MODULES takes every source of src/<module>/, SOURCES single files (relative to the project).
 function(occplan_add_fuzzer name)
-  cmake_parse_arguments(ARG "TORCH" "" "MODULES;SOURCES;GENERATED_FROM;LIBS" ${ARGN})
+  # INPUT_TIMEOUT: libFuzzer's -timeout in CTest [s], 1 unless given (see the checkpoint target).
+  cmake_parse_arguments(ARG "TORCH" "INPUT_TIMEOUT" "MODULES;SOURCES;GENERATED_FROM;LIBS" ${ARGN})
+  if(NOT ARG_INPUT_TIMEOUT)
+    set(ARG_INPUT_TIMEOUT 1)
+  endif()
   set(sources "${CMAKE_CURRENT_SOURCE_DIR}/${name}_fuzz.cc")
   foreach(module ${ARG_MODULES})
     file(GLOB module_sources CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/${module}/*.cc")
@@ -75,6 +79,7 @@ function(occplan_add_fuzzer name)
                    -DCORPUS=${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name}
                    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/work-${name}
                    -DRUNS=${OCCPLAN_FUZZ_RUNS} -DSECONDS=${OCCPLAN_FUZZ_SECONDS}
+                   -DINPUT_TIMEOUT=${ARG_INPUT_TIMEOUT}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzzer.cmake)
   set_tests_properties(fuzz_${name} PROPERTIES LABELS fuzz TIMEOUT 600)
 endfunction()
@@ -96,7 +101,11 @@ if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/hypotheses_fuzz.cc")
                      LIBS -lyaml-cpp)
 endif()
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/checkpoint_fuzz.cc")
-  occplan_add_fuzzer(checkpoint MODULES scene perception model
+  # Opening the 125 KB with-optimiser seed takes LibTorch about 0.4 s under ASan on an idle
+  # core, and over 1 s on a loaded 2-core CI machine running two tests at once: CTest's run
+  # (replay and crash check) allows 10 s per input so that it does not fail for the machine's
+  # load. The offline campaigns (scripts/fuzz-offline.sh) keep the 1 s hang limit.
+  occplan_add_fuzzer(checkpoint INPUT_TIMEOUT 10 MODULES scene perception model
                      SOURCES src/train/checkpoint.cc src/train/archive_framing.cc TORCH
                      LIBS -lyaml-cpp -lz)
 endif()
