@@ -13,6 +13,7 @@
 
 #include "cli_common.h"
 #include "plan_picture.h"
+#include "occplan/model/informer.h"
 #include "occplan/planners/planner.h"
 #include "occplan/planners/planner_config.h"
 #include "occplan/predict/hypothesis_predictor.h"
@@ -20,6 +21,7 @@
 #include "occplan/render/picture.h"
 #include "occplan/render/prediction_layers.h"
 #include "occplan/scene/atomic_file.h"
+#include "occplan/sim/closed_loop.h"
 #include "scene_input.h"
 
 namespace occplan::cli {
@@ -35,6 +37,7 @@ struct PlanFlags {
   std::string picture_path;
   std::string config_path;
   bool print_config = false;
+  bool deterministic = false;
   bool deadline_given = false;  ///< --deadline-ms was on the command line.
   bool refiner_given = false;   ///< --refiner was on the command line.
   ObserveFlags observe;
@@ -52,6 +55,15 @@ int RunPlan(const PlanFlags& flags) {
     config.planner.deadline_ms = flags.deadline_ms;
     // The refinement keeps 40 % of the deadline (20 of the default 50 ms).
     config.planner.refinement_reserve_ms = 0.4 * flags.deadline_ms;
+  }
+  if (flags.deterministic) {
+    if (flags.deadline_given)
+      throw std::runtime_error("--deterministic and --deadline-ms exclude each other");
+    // As the closed loop's deterministic cycles (docs/simulation.md): the deadline lifted, so
+    // the sampler's iteration budget and stall rule and the refiner's iteration limit end the
+    // stages, whatever the machine's speed.
+    config.planner.deadline_ms = sim::SimulationOptions{}.deterministic_deadline_ms;
+    config.planner.refinement.max_wall_time_s = 1e-3 * config.planner.deadline_ms;
   }
   if (flags.print_config) {
     std::fputs(planners::PlannerConfigToYaml(config).c_str(), stdout);
@@ -81,6 +93,10 @@ int RunPlan(const PlanFlags& flags) {
   planners::ValidatePlannerOptions(options.planner);
 
   const Scene scene = LoadSceneInput(flags.input, flags.input_flags.options);
+  // A learned predictor's floating-point sums depend on LibTorch's intra-op thread count
+  // (by default one per core, or OMP_NUM_THREADS), and a last-bit change can change the plan:
+  // one thread, as in occplan simulate and compare, so the plan is the same on any machine.
+  model::SetComputeThreads(1);
   const planners::PlanningCycleResult cycle = planners::RunPlanningCycle(scene, options);
   const planners::PlanResult& plan = cycle.plan;
   WriteFileAtomically(flags.out_path,
@@ -133,6 +149,9 @@ CLI::App* AddPlanCommand(CLI::App& app, std::function<int()>* handler) {
   refiner->capture_default_str();
   cmd->add_option("--config", flags->config_path,
                   "Planner configuration YAML (configs/planner.yaml: every key and its default)");
+  cmd->add_flag("--deterministic", flags->deterministic,
+                "Lift the deadline (as occplan simulate's deterministic cycles): iteration "
+                "budgets end every stage, so the plan is the same on any machine and load");
   cmd->add_flag("--print-config", flags->print_config,
                 "Print the configuration in effect (file and flags) as YAML and exit");
   cmd->add_option("--out", flags->out_path, "Plan JSON (docs/planner.md) (required)");
