@@ -135,6 +135,8 @@ endif()
 if(OCCPLAN_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+# Operational tools (fault injection).
+add_subdirectory(tools)
 
 # Installation and the exported CMake package (find_package(occplan) → occplan::occplan).
 include(CMakePackageConfigHelpers)
