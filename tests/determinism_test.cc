@@ -1,6 +1,6 @@
 // Determinism of the commands' outputs (docs/reliability.md, "Determinism"): the same inputs
-// and seeds give the same plan whatever LibTorch's thread count, and the same comparison
-// files whatever --threads, apart from the measured times. The library-level invariances are
+// and seeds give the same plan whatever LibTorch's thread count, and the same comparison and
+// evaluation files whatever --threads, apart from the measured times and the command line. The library-level invariances are
 // tested beside their modules (eval_evaluator_test, sim_compare_test, train_dataset_test).
 #include <gtest/gtest.h>
 
@@ -133,6 +133,37 @@ TEST(DeterminismTest, CompareFilesAreTheSameWhateverTheThreadCountApartFromMeasu
   for (const char* plot :
        {"load_hypotheses.png", "load_collision_objects.png", "collision_vs_progress.png"})
     EXPECT_EQ(testing::ReadFile(one + "/" + plot), testing::ReadFile(two + "/" + plot)) << plot;
+}
+
+// `occplan evaluate --threads 1` and `--threads 2` under OMP_NUM_THREADS=2: the same
+// results.json apart from "command" (the command line, which records --threads and --out),
+// and the same results.csv and plots byte for byte.
+TEST(DeterminismTest, EvaluateFilesAreTheSameWhateverTheThreadCount) {
+  const std::string dir = testing::TempDir();
+  const std::string model =
+      testing::SaveFreshCheckpoint("matchinformer-small", dir + "/model.pt", 3);
+  const auto evaluate = [&](int threads) {
+    const std::string out = dir + "/threads-" + std::to_string(threads);
+    const testing::CliResult run = RunCliWithLibTorchThreads(
+        {"evaluate", "--model", model, "--levels", "0.5,1", "--samples", "6", "--threads",
+         std::to_string(threads), "--out", out},
+        2);
+    EXPECT_EQ(run.exit_code, 0) << run.err;
+    return out;
+  };
+  const std::string one = evaluate(1), two = evaluate(2);
+  const std::string json_one = testing::ReadFile(one + "/results.json");
+  ASSERT_FALSE(json_one.empty());
+  nlohmann::json a = nlohmann::json::parse(json_one);
+  nlohmann::json b = nlohmann::json::parse(testing::ReadFile(two + "/results.json"));
+  EXPECT_NE(a["command"], b["command"]);
+  a.erase("command");
+  b.erase("command");
+  EXPECT_EQ(a["rows"].size(), 2u);
+  EXPECT_EQ(a, b);
+  for (const char* file : {"results.csv", "mcc_2m_by_level.png", "mcc_by_distance.png",
+                           "positives_per_hidden.png"})
+    EXPECT_EQ(testing::ReadFile(one + "/" + file), testing::ReadFile(two + "/" + file)) << file;
 }
 
 }  // namespace

@@ -10,16 +10,19 @@
 //             At the end the two checkpoints must hold the same bits: every parameter,
 //             buffer and AdamW state tensor, the step, the data position and the generator
 //             state; and the logs the same rows (without the elapsed-time column).
-//   evaluate  an evaluation of the trained model, killed at random times and rerun in the
-//             same directory: after each kill every result file present must be identical
-//             to the uninterrupted run's; the rerun's files must all be.
+//   evaluate  an evaluation of the trained model, killed at random times (each killed run
+//             into an empty directory) and rerun in the directory the last kill left: after
+//             each kill every result file present must be complete and identical to the
+//             uninterrupted run's; the rerun's files must all be.
 //   compare   the same for a comparison of three predictors on two scenes, with the measured
 //             times left out of the comparison (they are the time the work took).
 //
 // One summary line per check; exit status 0 when every check passed, 1 otherwise, 2 for a
-// bad command line or a run that could not be started.
+// bad command line or a run that could not be started. `--compare-checkpoints A B` only
+// compares two checkpoints bit for bit (exit 0: identical, 1: different).
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -73,7 +76,8 @@ void Usage() {
   std::fprintf(stderr,
                "usage: fault_injection [--seed S] [--train-kills N] [--evaluate-kills N] "
                "[--compare-kills N] [--steps N] [--evaluate-samples N] [--work DIR] [--keep] "
-               "[--occplan PATH] [--source-dir DIR]\n");
+               "[--occplan PATH] [--source-dir DIR]\n"
+               "       fault_injection --compare-checkpoints A.pt B.pt\n");
 }
 
 double Seconds(std::chrono::steady_clock::time_point since) {
@@ -92,13 +96,22 @@ struct RunOutcome {
   int exit_code = -1;   ///< Its exit status (128 + N for a signal N).
   double seconds = 0.0;
   double first_file_s = -1.0;  ///< When the watched directory first held a file (-1: never).
+  double killed_at_s = -1.0;   ///< When SIGKILL was sent (-1: never).
 };
 
-/// Runs the CLI with `args` in `cwd` (stdout and stderr to `log`); sends SIGKILL `kill_after_s`
-/// seconds after the start when it is still running then (< 0: never). With `watch`, notes
-/// when that directory first holds a file.
+/// When to kill a running command: polled every few milliseconds with the seconds since its
+/// start; returns the delay [s] from now after which to send SIGKILL (< 0: not yet known).
+using KillRule = std::function<double(double elapsed_s)>;
+
+/// A kill `seconds` after the start.
+KillRule After(double seconds) {
+  return [seconds](double elapsed_s) { return std::max(0.0, seconds - elapsed_s); };
+}
+
+/// Runs the CLI with `args` in `cwd` (stdout and stderr to `log`); sends SIGKILL when `kill`
+/// says so (null: never). With `watch`, notes when that directory first holds a file.
 RunOutcome RunCli(const Flags& flags, const std::vector<std::string>& args, const std::string& cwd,
-                  const std::string& log, double kill_after_s, const std::string& watch = "") {
+                  const std::string& log, const KillRule& kill, const std::string& watch = "") {
   std::vector<std::string> strings = {flags.occplan};
   strings.insert(strings.end(), args.begin(), args.end());
   std::vector<char*> argv;
@@ -120,6 +133,7 @@ RunOutcome RunCli(const Flags& flags, const std::vector<std::string>& args, cons
     ::_exit(127);
   }
   RunOutcome outcome;
+  double kill_at = -1.0;
   for (;;) {
     int status = 0;
     const pid_t done = ::waitpid(pid, &status, WNOHANG);
@@ -127,7 +141,13 @@ RunOutcome RunCli(const Flags& flags, const std::vector<std::string>& args, cons
       outcome.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
       break;
     }
-    if (kill_after_s >= 0.0 && Seconds(start) >= kill_after_s) {
+    if (kill && kill_at < 0.0) {
+      const double elapsed = Seconds(start);
+      const double delay = kill(elapsed);
+      if (delay >= 0.0) kill_at = elapsed + delay;
+    }
+    if (kill_at >= 0.0 && Seconds(start) >= kill_at) {
+      outcome.killed_at_s = Seconds(start);
       ::kill(pid, SIGKILL);
       ::waitpid(pid, &status, 0);
       // It may have exited on its own between the poll and the signal.
@@ -349,7 +369,7 @@ Check TrainCheck(const Flags& flags, const std::string& work, std::mt19937_64& r
                                          "1",       "--validation-samples", "4"};
   std::vector<std::string> args = base;
   args.insert(args.end(), {"--out", "whole"});
-  const RunOutcome whole = RunCli(flags, args, dir, dir + "/whole.log", -1.0);
+  const RunOutcome whole = RunCli(flags, args, dir, dir + "/whole.log", nullptr);
   if (whole.exit_code != 0) {
     check.Fail("the uninterrupted run failed: " + LastLine(dir + "/whole.log"));
     return check;
@@ -367,13 +387,15 @@ Check TrainCheck(const Flags& flags, const std::string& work, std::mt19937_64& r
   std::printf("train: uninterrupted run of %d steps took %.2f s (start-up %.2f s, %.3f s/step)\n",
               flags.steps, whole.seconds, startup_s, step_s);
 
-  // Killed and resumed until it finishes. Kills 2, 5, 8, ... are drawn uniformly over the
-  // start-up (LibTorch, reading the checkpoint, rewriting config.yaml and the log), the others
-  // uniformly over the steps the run has left from where its checkpoint stands (steps,
-  // checkpoint writes, validation passes).
+  // Killed and resumed until it finishes. Kills 2, 5, 8, ... come at a time drawn uniformly
+  // over the uninterrupted run's start-up (LibTorch, reading the checkpoint, rewriting
+  // config.yaml and the log); the others once the run has logged a step drawn uniformly from
+  // the steps it has left, plus a delay drawn uniformly over one step's time: they land in
+  // steps, validation passes and checkpoint writes.
   int kills = 0, runs = 0, temporaries = 0, resumes = 0;
   std::vector<std::string> points;
   std::int64_t step = -1;
+  const std::string log_path = dir + "/killed/train_log.csv";
   for (;;) {
     args = base;
     args.insert(args.end(), {"--out", "killed"});
@@ -381,30 +403,58 @@ Check TrainCheck(const Flags& flags, const std::string& work, std::mt19937_64& r
       args.push_back("--resume");
       ++resumes;
     }
-    double kill_after = -1.0;
+    KillRule rule;
+    std::string point;
     if (kills < flags.train_kills) {
-      const double left = (flags.steps - std::max<std::int64_t>(step, 0)) * step_s;
-      kill_after = (kills + 1) % 3 == 2
-                       ? std::uniform_real_distribution<double>(0.0, startup_s)(rng)
-                       : startup_s + std::uniform_real_distribution<double>(0.0, left)(rng);
+      if ((kills + 1) % 3 == 2) {
+        const double at = std::uniform_real_distribution<double>(0.0, startup_s)(rng);
+        rule = After(at);
+        point = "start-up + " + Fixed(at) + " s";
+      } else {
+        const std::int64_t from = std::max<std::int64_t>(step, 0);
+        const std::int64_t target =
+            std::uniform_int_distribution<std::int64_t>(from + 1, flags.steps)(rng);
+        const double delay = std::uniform_real_distribution<double>(0.0, step_s)(rng);
+        point = "step " + std::to_string(target) + " + " + Fixed(delay, 3) + " s";
+        // The log of an earlier run holds rows this run will drop: wait for this run's log
+        // (WriteFileAtomically gives it a new inode) to reach the step.
+        std::error_code error;
+        struct stat before_stat {};
+        const ino_t before = ::stat(log_path.c_str(), &before_stat) == 0 ? before_stat.st_ino : 0;
+        const std::string row = "\ntrain," + std::to_string(target) + ",";
+        rule = [log_path, before, row, delay](double) {
+          struct stat now {};
+          if (::stat(log_path.c_str(), &now) != 0 || now.st_ino == before) return -1.0;
+          std::string text;
+          try {
+            text = ReadWholeFile(log_path);
+          } catch (const std::exception&) {
+            return -1.0;
+          }
+          return text.find(row) != std::string::npos ? delay : -1.0;
+        };
+      }
     }
     ++runs;
-    const RunOutcome run = RunCli(flags, args, dir, dir + "/killed.log", kill_after);
+    const RunOutcome run = RunCli(flags, args, dir, dir + "/killed.log", rule);
     if (!run.killed) {
       if (run.exit_code != 0) check.Fail("run " + std::to_string(runs) + " failed: " +
                                          LastLine(dir + "/killed.log"));
+      if (rule) points.push_back(point + ": the run finished first");
       break;
     }
     ++kills;
     const std::int64_t before = step;
     step = CheckTrainingDirectory(dir + "/killed", config_yaml, check, &temporaries,
                                   "after kill " + std::to_string(kills));
-    points.push_back(Fixed(kill_after) + " s (" +
+    points.push_back(point + " (" + Fixed(run.killed_at_s) + " s; " +
                      (before < 0 ? std::string("fresh") : "from " + std::to_string(before)) +
                      " -> " + (step < 0 ? std::string("no checkpoint") : std::to_string(step)) +
                      ")");
-    std::printf("train: kill %d at %.3f s after the start of run %d; checkpoint at step %s\n",
-                kills, kill_after, runs, step < 0 ? "none" : std::to_string(step).c_str());
+    std::printf("train: kill %d at %s (%.2f s after the start of run %d); checkpoint at step %s\n",
+                kills, point.c_str(), run.killed_at_s, runs,
+                step < 0 ? "none" : std::to_string(step).c_str());
+    std::fflush(stdout);
     if (runs > 20 * std::max(1, flags.train_kills)) {
       check.Fail("no end after " + std::to_string(runs) + " runs");
       return check;
@@ -515,26 +565,48 @@ Check KilledRerunCheck(const Flags& flags, const std::string& name, const std::s
   fs::create_directories(whole_dir);
   fs::create_directories(killed_dir);
   const RunOutcome whole =
-      RunCli(flags, args, whole_dir, whole_dir + "/run.log", -1.0, whole_dir + "/out");
+      RunCli(flags, args, whole_dir, whole_dir + "/run.log", nullptr, whole_dir + "/out");
   if (whole.exit_code != 0) {
     check.Fail("the uninterrupted run failed: " + LastLine(whole_dir + "/run.log"));
     return check;
   }
   for (const std::string& f : finals)
     if (!fs::exists(whole_dir + "/out/" + f)) check.Fail("the uninterrupted run wrote no " + f);
-  // The results are written at the end: from `writing` (the first file's appearance, less a
-  // margin for the machine's load) to the exit.
-  const double writing = std::max(0.0, whole.first_file_s - 0.2);
   std::printf("%s: uninterrupted run took %.2f s, its first result file appeared at %.2f s\n",
               name.c_str(), whole.seconds, whole.first_file_s);
+  // The results are written at the end, over `writing` seconds.
+  const double writing = std::max(0.0, whole.seconds - whole.first_file_s);
   int killed = 0, temporaries = 0, with_files = 0;
   std::vector<std::string> points;
   for (int k = 0; k < kills; ++k) {
-    // Odd kills anywhere in the run, even ones while the results are being written.
-    const double kill_after =
-        k % 2 == 0 ? std::uniform_real_distribution<double>(0.0, whole.seconds)(rng)
-                   : std::uniform_real_distribution<double>(writing, whole.seconds)(rng);
-    const RunOutcome run = RunCli(flags, args, killed_dir, killed_dir + "/run.log", kill_after);
+    // Odd kills at a time drawn uniformly over the uninterrupted run's; even ones once this
+    // run has begun writing into out/ (a file newer than its start), plus a delay drawn
+    // uniformly over the uninterrupted run's writing time.
+    KillRule rule;
+    std::string point;
+    if (k % 2 == 0) {
+      const double at = std::uniform_real_distribution<double>(0.0, whole.seconds)(rng);
+      rule = After(at);
+      point = Fixed(at) + " s";
+    } else {
+      const double delay = std::uniform_real_distribution<double>(0.0, writing)(rng);
+      point = "first write + " + Fixed(delay, 3) + " s";
+      const std::string out = killed_dir + "/out";
+      const auto launched = fs::file_time_type::clock::now();
+      rule = [out, launched, delay](double) {
+        std::error_code error;
+        if (!fs::is_directory(out, error)) return -1.0;
+        for (const auto& entry : fs::directory_iterator(out, error)) {
+          const auto written = fs::last_write_time(entry.path(), error);
+          if (!error && written >= launched) return delay;
+        }
+        return -1.0;
+      };
+    }
+    // Each killed run starts without results, so that what it leaves is its own; the rerun
+    // starts from what the last kill left.
+    fs::remove_all(killed_dir + "/out");
+    const RunOutcome run = RunCli(flags, args, killed_dir, killed_dir + "/run.log", rule);
     int present = 0;
     const std::string when = "after kill " + std::to_string(k + 1);
     CheckResults(killed_dir + "/out", whole_dir + "/out", finals, unchecked, normalize, false,
@@ -545,12 +617,16 @@ Check KilledRerunCheck(const Flags& flags, const std::string& name, const std::s
     } else if (run.exit_code != 0) {
       check.Fail("run " + std::to_string(k + 1) + " failed: " + LastLine(killed_dir + "/run.log"));
     }
-    points.push_back(Fixed(kill_after) + " s" + (run.killed ? "" : " (finished first)") + ": " +
-                     std::to_string(present) + " result files");
-    std::printf("%s: kill %d at %.3f s: %s; %d result files present, all complete\n", name.c_str(),
-                k + 1, kill_after, run.killed ? "killed" : "finished before the kill", present);
+    points.push_back(point + (run.killed ? " (" + Fixed(run.killed_at_s) + " s)" : " (finished first)") +
+                     ": " + std::to_string(present) + " result files");
+    std::printf("%s: kill %d at %s: %s; %d result files present\n", name.c_str(), k + 1,
+                point.c_str(),
+                run.killed ? ("killed at " + Fixed(run.killed_at_s) + " s").c_str()
+                           : "finished before the kill",
+                present);
+    std::fflush(stdout);
   }
-  const RunOutcome rerun = RunCli(flags, args, killed_dir, killed_dir + "/run.log", -1.0);
+  const RunOutcome rerun = RunCli(flags, args, killed_dir, killed_dir + "/run.log", nullptr);
   if (rerun.exit_code != 0) check.Fail("the rerun failed: " + LastLine(killed_dir + "/run.log"));
   int present = 0;
   CheckResults(killed_dir + "/out", whole_dir + "/out", finals, unchecked, normalize, true, check,
@@ -560,7 +636,7 @@ Check KilledRerunCheck(const Flags& flags, const std::string& name, const std::s
     std::printf("%s%s", i ? ", " : "", points[i].c_str());
   std::printf("\n");
   std::printf(
-      "SUMMARY %s: %s: %d of %d runs killed (%d of them after some result files were written), "
+      "SUMMARY %s: %s: %d of %d runs killed (result files present after %d of the kills), "
       "every result file present after a kill complete and equal to the uninterrupted run's; "
       "rerun's %d files equal%s; %d temporary files left by kills during a write\n",
       name.c_str(), check.failures.empty() ? "PASS" : "FAIL", killed, kills, with_files, present,
@@ -649,6 +725,19 @@ int Main(int argc, char** argv) {
     else if (a == "--occplan") flags.occplan = value();
     else if (a == "--source-dir") flags.source_dir = value();
     else if (a == "--keep") flags.keep = true;
+    else if (a == "--compare-checkpoints") {
+      // Only this: two checkpoints compared bit for bit.
+      const std::string first = value(), second = value();
+      torch::set_num_threads(1);
+      int tensors = 0;
+      const std::string difference = CompareCheckpoints(first, second, &tensors);
+      if (difference.empty())
+        std::printf("identical bit for bit: %d tensors (parameters, buffers, AdamW state, "
+                    "generator), step and data position\n", tensors);
+      else
+        std::printf("different: %s\n", difference.c_str());
+      return difference.empty() ? 0 : 1;
+    }
     else if (a == "--help" || a == "-h") {
       Usage();
       return 0;
