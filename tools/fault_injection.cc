@@ -97,6 +97,7 @@ struct RunOutcome {
   double seconds = 0.0;
   double first_file_s = -1.0;  ///< When the watched directory first held a file (-1: never).
   double killed_at_s = -1.0;   ///< When SIGKILL was sent (-1: never).
+  double last_change_s = -1.0; ///< When the watched directory's entries last changed.
 };
 
 /// When to kill a running command: polled every few milliseconds with the seconds since its
@@ -134,6 +135,7 @@ RunOutcome RunCli(const Flags& flags, const std::vector<std::string>& args, cons
   }
   RunOutcome outcome;
   double kill_at = -1.0;
+  std::size_t watched_entries = 0;
   for (;;) {
     int status = 0;
     const pid_t done = ::waitpid(pid, &status, WNOHANG);
@@ -155,10 +157,16 @@ RunOutcome RunCli(const Flags& flags, const std::vector<std::string>& args, cons
       outcome.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
       break;
     }
-    if (!watch.empty() && outcome.first_file_s < 0.0) {
+    if (!watch.empty()) {
       std::error_code error;
-      if (fs::is_directory(watch, error) && !fs::is_empty(watch, error))
-        outcome.first_file_s = Seconds(start);
+      std::size_t entries = 0;
+      if (fs::is_directory(watch, error))
+        for (auto it = fs::directory_iterator(watch, error); !error && it != fs::directory_iterator();
+             it.increment(error))
+          ++entries;
+      if (entries > 0 && outcome.first_file_s < 0.0) outcome.first_file_s = Seconds(start);
+      if (entries != watched_entries) outcome.last_change_s = Seconds(start);
+      watched_entries = entries;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
@@ -324,7 +332,8 @@ std::vector<std::string> LogRows(const std::string& path) {
 
 /// After a kill: what is in the training directory. Returns the checkpoint's step (-1: none).
 std::int64_t CheckTrainingDirectory(const std::string& dir, const std::string& config_yaml,
-                                    Check& check, int* temporaries, const std::string& when) {
+                                    Check& check, std::set<std::string>* temporaries,
+                                    const std::string& when) {
   static const std::set<std::string> finals = {"checkpoint.pt", "config.yaml", "train_log.csv"};
   std::int64_t step = -1;
   if (!fs::exists(dir)) return step;
@@ -332,7 +341,7 @@ std::int64_t CheckTrainingDirectory(const std::string& dir, const std::string& c
     const std::string name = entry.path().filename().string();
     const std::string path = entry.path().string();
     if (IsTemporaryOf(name, finals)) {
-      ++*temporaries;
+      temporaries->insert(name);
       continue;
     }
     if (!finals.count(name)) {
@@ -389,10 +398,18 @@ Check TrainCheck(const Flags& flags, const std::string& work, std::mt19937_64& r
 
   // Killed and resumed until it finishes. Kills 2, 5, 8, ... come at a time drawn uniformly
   // over the uninterrupted run's start-up (LibTorch, reading the checkpoint, rewriting
-  // config.yaml and the log); the others once the run has logged a step drawn uniformly from
-  // the steps it has left, plus a delay drawn uniformly over one step's time: they land in
-  // steps, validation passes and checkpoint writes.
-  int kills = 0, runs = 0, temporaries = 0, resumes = 0;
+  // config.yaml and the log); the others once the run has logged a step, plus a delay drawn
+  // uniformly over one step's time: they land in steps, validation passes and checkpoint
+  // writes. Those steps are drawn uniformly from 1 .. steps beforehand and taken in order
+  // (a step the run's checkpoint has passed is replaced by the next one after it).
+  const int step_kills = flags.train_kills - (flags.train_kills + 1) / 3;
+  std::vector<std::int64_t> targets;
+  for (int k = 0; k < step_kills; ++k)
+    targets.push_back(std::uniform_int_distribution<std::int64_t>(1, flags.steps)(rng));
+  std::sort(targets.begin(), targets.end());
+  std::size_t next_target = 0;
+  int kills = 0, runs = 0, resumes = 0;
+  std::set<std::string> temporaries;
   std::vector<std::string> points;
   std::int64_t step = -1;
   const std::string log_path = dir + "/killed/train_log.csv";
@@ -413,7 +430,7 @@ Check TrainCheck(const Flags& flags, const std::string& work, std::mt19937_64& r
       } else {
         const std::int64_t from = std::max<std::int64_t>(step, 0);
         const std::int64_t target =
-            std::uniform_int_distribution<std::int64_t>(from + 1, flags.steps)(rng);
+            std::min<std::int64_t>(flags.steps, std::max(targets.at(next_target++), from + 1));
         const double delay = std::uniform_real_distribution<double>(0.0, step_s)(rng);
         point = "step " + std::to_string(target) + " + " + Fixed(delay, 3) + " s";
         // The log of an earlier run holds rows this run will drop: wait for this run's log
@@ -493,7 +510,8 @@ Check TrainCheck(const Flags& flags, const std::string& work, std::mt19937_64& r
       check.failures.empty() ? "no failure" : (std::to_string(check.failures.size()) + " failures").c_str(),
       difference.empty() ? "identical bit for bit" : "DIFFERENT", tensors,
       same_bytes ? "byte-identical" : "not byte-identical",
-      LogRows(dir + "/killed/train_log.csv") == rows ? "identical" : "DIFFERENT", temporaries);
+      LogRows(dir + "/killed/train_log.csv") == rows ? "identical" : "DIFFERENT",
+      static_cast<int>(temporaries.size()));
   return check;
 }
 
@@ -515,14 +533,15 @@ bool CompletePng(const std::string& bytes) {
 /// (normalised) equal to the reference's; with `all`, every reference file must be present.
 void CheckResults(const std::string& out, const std::string& reference,
                   const std::set<std::string>& finals, const std::set<std::string>& unchecked,
-                  const Normalizer& normalize, bool all, Check& check, int* temporaries,
+                  const Normalizer& normalize, bool all, Check& check,
+                  std::set<std::string>* temporaries,
                   int* present, const std::string& when) {
   *present = 0;
   if (fs::exists(out)) {
     for (const auto& entry : fs::directory_iterator(out)) {
       const std::string name = entry.path().filename().string();
       if (IsTemporaryOf(name, finals)) {
-        ++*temporaries;
+        temporaries->insert(out + "/" + name);
         continue;
       }
       if (!finals.count(name)) {
@@ -572,11 +591,13 @@ Check KilledRerunCheck(const Flags& flags, const std::string& name, const std::s
   }
   for (const std::string& f : finals)
     if (!fs::exists(whole_dir + "/out/" + f)) check.Fail("the uninterrupted run wrote no " + f);
-  std::printf("%s: uninterrupted run took %.2f s, its first result file appeared at %.2f s\n",
-              name.c_str(), whole.seconds, whole.first_file_s);
-  // The results are written at the end, over `writing` seconds.
-  const double writing = std::max(0.0, whole.seconds - whole.first_file_s);
-  int killed = 0, temporaries = 0, with_files = 0;
+  std::printf("%s: uninterrupted run took %.2f s, wrote its results from %.2f s to %.2f s\n",
+              name.c_str(), whole.seconds, whole.first_file_s, whole.last_change_s);
+  // The results are written at the end, over `writing` seconds (the first file's appearance
+  // to the last change of out/'s entries).
+  const double writing = std::max(0.0, whole.last_change_s - whole.first_file_s);
+  int killed = 0, with_files = 0;
+  std::set<std::string> temporaries;
   std::vector<std::string> points;
   for (int k = 0; k < kills; ++k) {
     // Odd kills at a time drawn uniformly over the uninterrupted run's; even ones once this
@@ -640,7 +661,7 @@ Check KilledRerunCheck(const Flags& flags, const std::string& name, const std::s
       "every result file present after a kill complete and equal to the uninterrupted run's; "
       "rerun's %d files equal%s; %d temporary files left by kills during a write\n",
       name.c_str(), check.failures.empty() ? "PASS" : "FAIL", killed, kills, with_files, present,
-      excluded.c_str(), temporaries);
+      excluded.c_str(), static_cast<int>(temporaries.size()));
   return check;
 }
 
