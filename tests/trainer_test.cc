@@ -127,7 +127,8 @@ TEST_F(TrainerTest, ResumedRunEqualsUninterruptedRun) {
   InferenceModel b = LoadModelForInference(rest.checkpoint_path);
   EXPECT_EQ(a.step, 6);
   EXPECT_EQ(b.step, 6);
-  EXPECT_LE(MaxParameterDifference(a.network, b.network), 1e-6);
+  // Bit for bit: the resumed run computes exactly what the uninterrupted one did.
+  EXPECT_EQ(MaxParameterDifference(a.network, b.network), 0.0);
   // The loss curve (every logged term of every step) is the same.
   const std::vector<std::string> rows_whole = TrainRows(whole.log_path);
   const std::vector<std::string> rows_split = TrainRows(rest.log_path);
