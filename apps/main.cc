@@ -3,8 +3,12 @@
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
+#include <unistd.h>
+
+#include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -298,7 +302,30 @@ int Main(int argc, char** argv) {
 }  // namespace
 }  // namespace occplan::cli
 
+namespace {
+
+/// Set when Main has returned or thrown: an exit() before that came from inside a library.
+std::atomic<bool> main_finished{false};
+
+/// A library that ends the process with exit() while a command runs (MUMPS's sequential
+/// MPI_ABORT calls Fortran STOP, whose status is 0) would report success with the command's
+/// outputs missing: such an exit becomes a one-line error and status 70.
+void RefuseEarlyExit() {
+  if (main_finished.load()) return;
+  static const char message[] =
+      "occplan: error: a library ended the process before the command finished (its outputs "
+      "are missing or stale)\n";
+  (void)!::write(2, message, sizeof message - 1);
+  ::_exit(70);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  std::atexit(RefuseEarlyExit);
+  struct Finished {
+    ~Finished() { main_finished.store(true); }
+  } finished;
   try {
     return occplan::cli::Main(argc, argv);
   } catch (const std::exception& e) {

@@ -3,13 +3,18 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "../src/planners/refinement_problem.h"
@@ -441,6 +446,43 @@ TEST(RefinementTest, IpoptAndNloptAgreeOnASimpleProblem) {
     EXPECT_LT(
         Distance(ipopt.trajectory.states[k].position(), nlopt.trajectory.states[k].position()), 0.1)
         << "step " << k;
+}
+
+// MUMPS is not thread-safe, so the Ipopt refiner's solves take turns; each solve from one of
+// several threads must give the single-threaded result. The turn once covered the solve alone,
+// not the creation and destruction of the Ipopt application around it (which start and end a
+// MUMPS instance), and `occplan compare --threads 2` once ended with MUMPS's "Instance Error 1
+// in DMUMPS_F77" and exit status 0. This test did not reproduce that abort against the old
+// code (3 runs: the race is rare); should a library end the process during it, the exit is
+// turned into status 1 so that the test fails instead of passing silently.
+TEST(RefinementTest, IpoptSolvesFromSeveralThreadsGiveTheSingleThreadResult) {
+  static std::atomic<bool> finished{false};
+  std::atexit([] {
+    if (!finished.load()) ::_exit(1);
+  });
+  RefinementProblem problem = CurvedProblem();
+  AddObstaclesBeside(&problem);
+  const RefinementOptions options = Patient();
+  const std::unique_ptr<Refiner> refiner = MakeRefiner("ipopt");
+  const RefinementResult reference = refiner->Refine(problem, options);
+  ASSERT_EQ(reference.status, RefinementStatus::kSolved) << reference.message;
+  std::atomic<int> solves{0}, differing{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&] {
+      for (int i = 0; i < 6; ++i) {
+        const RefinementResult r = MakeRefiner("ipopt")->Refine(problem, options);
+        ++solves;
+        if (r.status != reference.status || r.cost != reference.cost ||
+            r.trajectory.states.size() != reference.trajectory.states.size())
+          ++differing;
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(solves.load(), 24);
+  EXPECT_EQ(differing.load(), 0);
+  finished.store(true);
 }
 
 TEST(RefinementTest, NoneReturnsTheWarmStart) {

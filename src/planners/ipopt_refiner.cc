@@ -265,6 +265,14 @@ class IpoptRefiner : public Refiner {
       return *refused;
 
     std::string log;  // Outlives the application and its journals.
+    // MUMPS (sequential, through Ipopt) keeps global state and is not thread-safe: solves from
+    // several threads (a parallel comparison) take turns. The turn covers the application's
+    // whole life, not the solve alone: Ipopt ends its MUMPS instance when the application is
+    // destroyed, and that end running beside another thread's solve made MUMPS abort the
+    // process ("Instance Error 1 in DMUMPS_F77", exit status 0) in `occplan compare
+    // --threads 2`. Declared before the application, the lock is released after it is gone.
+    static std::mutex mumps_mutex;
+    const std::lock_guard<std::mutex> lock(mumps_mutex);
     Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
     Ipopt::SmartPtr<Ipopt::OptionsList> o = app->Options();
     o->SetIntegerValue("print_level", options.print_level);
@@ -298,12 +306,7 @@ class IpoptRefiner : public Refiner {
     Ipopt::SmartPtr<RefinementTnlp> tnlp = new RefinementTnlp(nlp);
     tnlp->set_time_limit(started + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                        std::chrono::duration<double>(options.max_wall_time_s)));
-    // MUMPS (sequential, through Ipopt) keeps global state and is not thread-safe: solves from
-    // several threads (a parallel comparison) take turns.
-    static std::mutex mumps_mutex;
-    std::unique_lock<std::mutex> lock(mumps_mutex);
     const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(tnlp);
-    lock.unlock();
     const RefinementStatus refinement_status =
         status == Ipopt::User_Requested_Stop && tnlp->stopped_for_time()
             ? RefinementStatus::kTimeLimit
