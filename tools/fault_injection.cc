@@ -287,8 +287,9 @@ std::string CompareCheckpoints(const std::string& a_path, const std::string& b_p
     ++*tensors;
     if (!SameBits(pa[i].value(), pb[i].value())) {
       const double diff = (pa[i].value() - pb[i].value()).abs().max().item<double>();
-      return "parameter " + pa[i].key() + " differs (max |difference| " + std::to_string(diff) +
-             ")";
+      char text[32];
+      std::snprintf(text, sizeof text, "%.3g", diff);
+      return "parameter " + pa[i].key() + " differs (max |difference| " + text + ")";
     }
   }
   const auto ba = a.network->named_buffers(), bb = b.network->named_buffers();
