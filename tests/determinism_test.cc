@@ -61,6 +61,15 @@ TEST(DeterminismTest, PlanWithALearnedPredictorIsTheSameWhateverLibTorchsThreadC
   EXPECT_EQ(a, WithoutTimes(two));
 }
 
+TEST(DeterminismTest, DeterministicAndADeadlineExcludeEachOther) {
+  const std::string out = testing::TempDir() + "/plan.json";
+  testing::ExpectOneLineErrorsAndNoOutput(
+      {"plan", "generated:straight:3", "--predictor", "none", "--out", out},
+      {{{"--deterministic", "--deadline-ms", "50"},
+        "--deterministic and --deadline-ms exclude each other"}},
+      out);
+}
+
 /// compare.json without the measured times: planning_ms_median, planning_ms_p95 and
 /// prediction_ms_median of every row and scenario, planning_ms_median of every episode.
 nlohmann::json CompareWithoutTimes(const std::string& text) {
