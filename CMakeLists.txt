@@ -12,6 +12,7 @@ endif()
 
 option(OCCPLAN_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(OCCPLAN_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(OCCPLAN_BUILD_FUZZERS "Build the clang libFuzzer targets (tests/fuzz/) when clang is found" ON)
 option(OCCPLAN_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 option(BUILD_SHARED_LIBS "Build occplan's libraries as shared libraries" ON)
 

@@ -1,7 +1,7 @@
 # One GoogleTest executable per tests/<module>_test.cc, linked to the whole library.
 include(GoogleTest)
 
-add_library(occplan_test_utils STATIC test_utils.cc)
+add_library(occplan_test_utils STATIC test_utils.cc test_utils_model.cc)
 target_link_libraries(occplan_test_utils PUBLIC occplan GTest::gtest)
 target_compile_definitions(occplan_test_utils PUBLIC
     OCCPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -34,8 +34,17 @@ add_test(NAME install_consumer
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(install_consumer PROPERTIES TIMEOUT 600 LABELS install)
 
+# The LibTorch-free modules and their unit tests again under ASan + UBSan (CI's sanitizer part).
+option(OCCPLAN_SANITIZED_UNIT_TESTS
+       "Also build the LibTorch-free modules and their unit tests with ASan + UBSan (label asan)" OFF)
+if(OCCPLAN_SANITIZED_UNIT_TESTS)
+  add_subdirectory(sanitizers)
+endif()
+
 # libFuzzer targets with their bounded CTest runs.
-add_subdirectory(fuzz)
+if(OCCPLAN_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()
 
 # The distributed-training test starts `occplan train` ranks as child processes.
 if(TARGET train_distributed_test)
