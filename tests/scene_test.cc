@@ -209,8 +209,26 @@ TEST(AtomicFileTest, WritesReplacesAndFailsCleanly) {
   EXPECT_EQ(files, 1);  // no temporary left behind
 }
 
+// AddressSanitizer (gcc defines __SANITIZE_ADDRESS__, clang has the feature) replaces glibc's
+// malloc: mallopt refuses every setting there.
+#if defined(__SANITIZE_ADDRESS__)
+#define OCCPLAN_TEST_ASAN_MALLOC 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define OCCPLAN_TEST_ASAN_MALLOC 1
+#endif
+#endif
+
 TEST(AllocatorTest, UserSettingsWinAndRepeatedCallsAreHarmless) {
-#if defined(__GLIBC__)
+#if defined(OCCPLAN_TEST_ASAN_MALLOC)
+  // A refused setting is not taken as applied: asking again (or for less) is refused again,
+  // not reported as a success that never happened.
+  EXPECT_FALSE(RetainFreedHeap(32u << 20, 1u << 20));
+  EXPECT_FALSE(RetainFreedHeap(32u << 20, 1u << 20));
+  EXPECT_FALSE(RetainFreedHeap(1u << 20));
+  EXPECT_FALSE(RetainFreedHeap(32u << 20, kNeverMmap));
+  EXPECT_FALSE(RetainFreedHeap(32u << 20, kNeverMmap));
+#elif defined(__GLIBC__)
   ::setenv("MALLOC_TOP_PAD_", "0", 1);
   EXPECT_FALSE(RetainFreedHeap(32u << 20));
   ::unsetenv("MALLOC_TOP_PAD_");

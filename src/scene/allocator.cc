@@ -20,17 +20,20 @@ bool RetainFreedHeap(std::size_t trim_threshold_bytes, std::size_t mmap_threshol
   static std::size_t trim_applied = 0, mmap_applied = 0;
   const std::lock_guard<std::mutex> lock(mutex);
   bool ok = true;
+  // A setting counts as applied only when mallopt took it: an allocator that replaces glibc's
+  // (AddressSanitizer's, a preloaded one) refuses every call, and each call has to say so.
   if (mmap_threshold_bytes > mmap_applied) {
-    if (mmap_threshold_bytes == kNeverMmap) {
-      ok = mallopt(M_MMAP_MAX, 0) == 1 && ok;
-    } else {
-      ok = mallopt(M_MMAP_THRESHOLD, static_cast<int>(mmap_threshold_bytes)) == 1 && ok;
-    }
-    mmap_applied = mmap_threshold_bytes;
+    const bool applied =
+        mmap_threshold_bytes == kNeverMmap
+            ? mallopt(M_MMAP_MAX, 0) == 1
+            : mallopt(M_MMAP_THRESHOLD, static_cast<int>(mmap_threshold_bytes)) == 1;
+    if (applied) mmap_applied = mmap_threshold_bytes;
+    ok = applied && ok;
   }
   if (trim_threshold_bytes > trim_applied) {
-    ok = mallopt(M_TRIM_THRESHOLD, static_cast<int>(trim_threshold_bytes)) == 1 && ok;
-    trim_applied = trim_threshold_bytes;
+    const bool applied = mallopt(M_TRIM_THRESHOLD, static_cast<int>(trim_threshold_bytes)) == 1;
+    if (applied) trim_applied = trim_threshold_bytes;
+    ok = applied && ok;
   }
   return ok;
 #else
