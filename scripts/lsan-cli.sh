@@ -7,6 +7,10 @@
 # Usage: scripts/lsan-cli.sh [OCCPLAN_BINARY]   (default: build-asan/occplan)
 #   cmake --preset asan && cmake --build --preset asan --target occplan_cli  (first)
 # Each command's stderr is kept in $LSAN_CLI_WORK (default: a fresh temporary directory).
+#
+# LSAN_CLI_PRELOAD=1 scripts/lsan-cli.sh build/occplan checks an uninstrumented (Release) binary
+# instead, with the stand-alone LeakSanitizer runtime preloaded (gcc's liblsan.so.0): leaks only,
+# no AddressSanitizer or UBSan checks, and stacks only as deep as the code's frame pointers go.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 ROOT="$PWD"
@@ -16,8 +20,16 @@ if [ ! -x "$BIN" ]; then
   exit 2
 fi
 BIN="$(cd "$(dirname "$BIN")" && pwd)/$(basename "$BIN")"
-if ! nm -D "$BIN" 2>/dev/null | grep -q __asan_init && ! ldd "$BIN" | grep -q libasan; then
-  echo "lsan-cli: $BIN: not built with AddressSanitizer (use the asan preset)" >&2
+PRELOAD=""
+if [ -n "${LSAN_CLI_PRELOAD:-}" ]; then
+  PRELOAD="$(gcc -print-file-name=liblsan.so.0 2>/dev/null)"
+  [ -f "$PRELOAD" ] || PRELOAD="/usr/lib/x86_64-linux-gnu/liblsan.so.0"
+  if [ ! -f "$PRELOAD" ]; then
+    echo "lsan-cli: liblsan.so.0 not found (Debian package liblsan0)" >&2
+    exit 2
+  fi
+elif ! ldd "$BIN" | grep -q libasan; then
+  echo "lsan-cli: $BIN: not built with AddressSanitizer (use the asan preset, or LSAN_CLI_PRELOAD=1)" >&2
   exit 2
 fi
 W="${LSAN_CLI_WORK:-$(mktemp -d /tmp/occplan-lsan-cli.XXXXXX)}"
@@ -25,7 +37,7 @@ mkdir -p "$W"
 
 # The asan preset's runtime options (CMakePresets.json) with leak detection at exit.
 export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:strict_string_checks=1"
-export LSAN_OPTIONS="suppressions=$ROOT/tests/sanitizers/lsan.supp:print_suppressions=0"
+export LSAN_OPTIONS="suppressions=$ROOT/tests/sanitizers/lsan.supp:print_suppressions=0:detect_leaks=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:suppressions=$ROOT/tests/sanitizers/ubsan.supp"
 
 MODEL="$ROOT/models/matchinformer-small.pt"
@@ -36,14 +48,18 @@ printf '%-26s %-8s %7s  %s\n' "command" "result" "seconds" "detail"
 check() {
   local name="$1"; shift
   local err="$W/$name.err" start end rc result detail
-  start=$(date +%s.%N)
-  (cd "$W" && "$BIN" "$@" >"$W/$name.out" 2>"$err")
+  start=$(date +%s%N)
+  if [ -n "$PRELOAD" ]; then
+    (cd "$W" && LD_PRELOAD="$PRELOAD" "$BIN" "$@" >"$W/$name.out" 2>"$err")
+  else
+    (cd "$W" && "$BIN" "$@" >"$W/$name.out" 2>"$err")
+  fi
   rc=$?
-  end=$(date +%s.%N)
+  end=$(date +%s%N)
   result=clean; detail=""
   if grep -q "ERROR: LeakSanitizer" "$err"; then
     result=LEAK
-    detail="$(grep -m1 -E '^SUMMARY: AddressSanitizer: [0-9]+ byte' "$err" | sed 's/^SUMMARY: AddressSanitizer: //')"
+    detail="$(grep -m1 -E '^SUMMARY: (Address|Leak)Sanitizer: [0-9]+ byte' "$err" | sed -E 's/^SUMMARY: [A-Za-z]+: //')"
   elif grep -q -E "ERROR: AddressSanitizer|runtime error:" "$err"; then
     result=REPORT
     detail="$(grep -m1 -E 'ERROR: AddressSanitizer|runtime error:' "$err")"
@@ -52,7 +68,7 @@ check() {
     detail="$(tail -n1 "$err")"
   fi
   [ "$result" = clean ] || failures=$((failures + 1))
-  printf '%-26s %-8s %7.1f  %s\n' "$name" "$result" "$(echo "$end - $start" | bc)" "$detail"
+  printf '%-26s %-8s %7s  %s\n' "$name" "$result" "$(( (end - start) / 1000000000 ))" "$detail"
 }
 
 check help                 --help

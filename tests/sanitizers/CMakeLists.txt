@@ -5,9 +5,15 @@
 #
 # The modules are compiled from their sources into one static library, so nothing here links
 # the uninstrumented copies of the main build, and none of these tests loads LibTorch.
-set(OCCPLAN_SANITIZED_MODULES scene scenario perception matching render womd commonroad collision)
-set(OCCPLAN_SANITIZED_TESTS scene matching perception collision render generator scenario_io
-    scenario_compile scenario_files scenario_render womd commonroad)
+#
+# The default is what CI can afford (docs/reliability.md, Sanitizers): the geometry, ray casting
+# and assignment code. Every LibTorch-free module and its tests (a longer build):
+#   -DOCCPLAN_SANITIZED_MODULES="scene;scenario;perception;matching;render;womd;commonroad;collision"
+#   -DOCCPLAN_SANITIZED_TESTS="scene;matching;perception;collision;render;generator;scenario_io;scenario_compile;scenario_files;scenario_render;womd;commonroad"
+set(OCCPLAN_SANITIZED_MODULES "scene;perception;matching" CACHE STRING
+    "LibTorch-free modules (src/NAME) compiled into the sanitized unit tests")
+set(OCCPLAN_SANITIZED_TESTS "scene;matching;perception" CACHE STRING
+    "Unit tests (tests/NAME_test.cc) built and run under the sanitizers (label asan)")
 set(OCCPLAN_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined
     -fno-omit-frame-pointer -O1 -g)
 set(OCCPLAN_SANITIZE_LINK_FLAGS -fsanitize=address,undefined)
@@ -19,16 +25,20 @@ foreach(module ${OCCPLAN_SANITIZED_MODULES})
 endforeach()
 # The WOMD module's protoc output, generated for occplan_womd; compiled here again, without
 # warnings as in the main build (it is protoc's code, not occplan's).
-get_target_property(womd_sources occplan_womd SOURCES)
-foreach(source ${womd_sources})
-  if(source MATCHES "\\.pb\\.cc$")
-    list(APPEND sources ${source})
-    set_source_files_properties(${source} PROPERTIES GENERATED ON COMPILE_OPTIONS "-w")
-  endif()
-endforeach()
+if("womd" IN_LIST OCCPLAN_SANITIZED_MODULES)
+  get_target_property(womd_sources occplan_womd SOURCES)
+  foreach(source ${womd_sources})
+    if(source MATCHES "\\.pb\\.cc$")
+      list(APPEND sources ${source})
+      set_source_files_properties(${source} PROPERTIES GENERATED ON COMPILE_OPTIONS "-w")
+    endif()
+  endforeach()
+endif()
 
 add_library(occplan_sanitized_core STATIC ${sources})
-add_dependencies(occplan_sanitized_core occplan_womd)  # the generated *.pb.cc and *.pb.h
+if("womd" IN_LIST OCCPLAN_SANITIZED_MODULES)
+  add_dependencies(occplan_sanitized_core occplan_womd)  # the generated *.pb.cc and *.pb.h
+endif()
 target_compile_options(occplan_sanitized_core PUBLIC ${OCCPLAN_SANITIZE_FLAGS})
 target_link_options(occplan_sanitized_core PUBLIC ${OCCPLAN_SANITIZE_LINK_FLAGS})
 target_include_directories(occplan_sanitized_core PUBLIC "${PROJECT_SOURCE_DIR}/include"
