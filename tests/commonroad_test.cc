@@ -95,7 +95,9 @@ std::string ErrorOf(const std::string& xml, const CommonRoadOptions& options = {
   return "(no error)";
 }
 
-const Track& TrackById(const Scene& scene, std::int64_t id) {
+// A copy, not a reference: callers pass the scene a parser or the compiler just returned, a
+// temporary that is gone at the end of their statement (AddressSanitizer: heap-use-after-free).
+Track TrackById(const Scene& scene, std::int64_t id) {
   for (const Track& t : scene.tracks())
     if (t.id == id) return t;
   throw std::runtime_error("no track " + std::to_string(id));

@@ -43,7 +43,9 @@ AgentSpec Driver(std::int64_t id, const std::string& lane, double start_s, doubl
   return a;
 }
 
-const Track& TrackWithId(const Scene& scene, std::int64_t id) {
+// A copy, not a reference: callers pass the scene a parser or the compiler just returned, a
+// temporary that is gone at the end of their statement (AddressSanitizer: heap-use-after-free).
+Track TrackWithId(const Scene& scene, std::int64_t id) {
   for (const Track& t : scene.tracks())
     if (t.id == id) return t;
   throw std::runtime_error("no track " + std::to_string(id));
