@@ -95,9 +95,11 @@ std::string ErrorOf(const std::string& xml, const CommonRoadOptions& options = {
   return "(no error)";
 }
 
-// A copy, not a reference: callers pass the scene a parser or the compiler just returned, a
-// temporary that is gone at the end of their statement (AddressSanitizer: heap-use-after-free).
-Track TrackById(const Scene& scene, std::int64_t id) {
+// A reference into `scene`, which must outlive it: a temporary scene (the one a parser or the
+// compiler just returned) is refused at compile time, since it is gone at the end of the
+// caller's statement (AddressSanitizer found such reads: heap-use-after-free).
+const Track& TrackById(Scene&& scene, std::int64_t id) = delete;
+const Track& TrackById(const Scene& scene, std::int64_t id) {
   for (const Track& t : scene.tracks())
     if (t.id == id) return t;
   throw std::runtime_error("no track " + std::to_string(id));
@@ -494,7 +496,8 @@ TEST(CommonRoadObstacleTest, GapsInATrajectoryAreInvalid) {
       Dynamic(7, "car", Rect(4, 2), StateXml("initialState", 0, 0, 0, 0, 1),
               StateXml("state", 1, 1, 0, 0, 1) + StateXml("state", 4, 4, 0, 0, 1)) +
       Problem(100, 0, 0, -10, 0, 5, TimeGoal(4, 5));
-  const Track& t = TrackById(Parse(Doc(body)), 7);
+  const Scene scene = Parse(Doc(body));
+  const Track& t = TrackById(scene, 7);
   EXPECT_TRUE(t.states[1].valid);
   EXPECT_FALSE(t.states[2].valid);
   EXPECT_FALSE(t.states[3].valid);
@@ -557,7 +560,8 @@ TEST(CommonRoadObstacleTest, MissingOrientationAndVelocityAreDerivedFromMotion) 
   const std::string body = Dynamic(7, "car", Rect(4, 2), bare("initialState", 0, 0, 0),
                                    bare("state", 1, 0, 1) + bare("state", 2, 0, 2)) +
                            Problem(100, 0, 0, -10, 0, 5, TimeGoal(1, 2));
-  const Track& t = TrackById(Parse(Doc(body)), 7);
+  const Scene scene = Parse(Doc(body));
+  const Track& t = TrackById(scene, 7);
   for (int k = 0; k < 3; ++k) {
     EXPECT_NEAR(t.states[k].heading, M_PI / 2, 1e-12) << k;
     EXPECT_NEAR(t.states[k].vy, 10.0, 1e-9) << k;  // 1 m per 0.1 s.

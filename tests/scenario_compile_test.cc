@@ -43,9 +43,11 @@ AgentSpec Driver(std::int64_t id, const std::string& lane, double start_s, doubl
   return a;
 }
 
-// A copy, not a reference: callers pass the scene a parser or the compiler just returned, a
-// temporary that is gone at the end of their statement (AddressSanitizer: heap-use-after-free).
-Track TrackWithId(const Scene& scene, std::int64_t id) {
+// A reference into `scene`, which must outlive it: a temporary scene (the one a parser or the
+// compiler just returned) is refused at compile time, since it is gone at the end of the
+// caller's statement (AddressSanitizer found such reads: heap-use-after-free).
+const Track& TrackWithId(Scene&& scene, std::int64_t id) = delete;
+const Track& TrackWithId(const Scene& scene, std::int64_t id) {
   for (const Track& t : scene.tracks())
     if (t.id == id) return t;
   throw std::runtime_error("no track " + std::to_string(id));
@@ -470,7 +472,8 @@ TEST(Compile, InfiniteStopStays) {
   AgentSpec driver = Driver(1, "east_1", 0.0, 5.0);
   driver.stops = {{15.0, std::numeric_limits<double>::infinity()}};
   spec.agents.push_back(driver);
-  const Track& t = TrackWithId(CompileScenario(spec), 1);
+  const Scene scene = CompileScenario(spec);
+  const Track& t = TrackWithId(scene, 1);
   EXPECT_NEAR(t.states[90].x, -70.0 + 15.0, 1e-9);
 }
 
@@ -487,7 +490,8 @@ TEST(Compile, WalkerPositionAtTime) {
   walker.speed_mps = 1.5;
   walker.start_time_s = 2.0;
   spec.agents.push_back(walker);
-  const Track& t = TrackWithId(CompileScenario(spec), 7);
+  const Scene scene = CompileScenario(spec);
+  const Track& t = TrackWithId(scene, 7);
   for (int k = 0; k < 91; ++k) {
     const double time = 0.1 * k;
     const double s = 1.0 + 1.5 * std::max(0.0, time - 2.0);
@@ -534,7 +538,8 @@ TEST(Compile, DriverWaitsForStartTimeThenAccelerates) {
   AgentSpec driver = Driver(1, "east_1", 10.0, 8.0);
   driver.start_time_s = 1.5;
   spec.agents.push_back(driver);
-  const Track& t = TrackWithId(CompileScenario(spec), 1);
+  const Scene scene = CompileScenario(spec);
+  const Track& t = TrackWithId(scene, 1);
   for (int k = 0; k <= 15; ++k) EXPECT_DOUBLE_EQ(t.states[k].x, -60.0) << k;
   EXPECT_DOUBLE_EQ(t.states[0].vx, 0.0);
   EXPECT_GT(t.states[17].x, -60.0);

@@ -17,7 +17,9 @@ inline constexpr std::size_t kNeverMmap = std::numeric_limits<std::size_t>::max(
 /// Process-wide and monotonic: a call never lowers a value an earlier call set, so callers
 /// (scene generation, the model) may opt in in any order. Does nothing and returns false when the
 /// user set MALLOC_TRIM_THRESHOLD_, MALLOC_MMAP_THRESHOLD_, MALLOC_MMAP_MAX_, MALLOC_TOP_PAD_ or
-/// GLIBC_TUNABLES, or the C library is not glibc.
+/// GLIBC_TUNABLES, or the C library is not glibc; returns false, too, when the allocator refuses
+/// a setting (one that replaces glibc's malloc, e.g. AddressSanitizer's), and a refused setting
+/// is asked for again by the next call.
 bool RetainFreedHeap(std::size_t trim_threshold_bytes, std::size_t mmap_threshold_bytes = 0);
 
 }  // namespace occplan
