@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "protobuf_wire.h"
 #include "occplan/scene/scene.h"
 #include "occplan/womd/convert.h"
 #include "occplan/womd/tfrecord.h"
@@ -104,32 +105,10 @@ const char* const kExplicitScene = R"(scene:
 
 // ------------------------------------------------------------------ WOMD (protobuf wire)
 
-std::string Varint(std::uint64_t v) {
-  std::string out;
-  while (v >= 0x80) {
-    out.push_back(static_cast<char>((v & 0x7F) | 0x80));
-    v >>= 7;
-  }
-  out.push_back(static_cast<char>(v));
-  return out;
-}
-std::string Key(int field, int wire_type) {
-  return Varint(static_cast<std::uint64_t>(field) << 3 | static_cast<std::uint64_t>(wire_type));
-}
-std::string VarintField(int field, std::uint64_t v) { return Key(field, 0) + Varint(v); }
-std::string DoubleField(int field, double v) {
-  char b[8];
-  std::memcpy(b, &v, 8);
-  return Key(field, 1) + std::string(b, 8);
-}
-std::string FloatField(int field, float v) {
-  char b[4];
-  std::memcpy(b, &v, 4);
-  return Key(field, 5) + std::string(b, 4);
-}
-std::string BytesField(int field, const std::string& bytes) {
-  return Key(field, 2) + Varint(bytes.size()) + bytes;
-}
+using testing::BytesField;
+using testing::DoubleField;
+using testing::FloatField;
+using testing::VarintField;
 
 /// A Scenario.tracks entry (field 2): `num_states` valid states at (x, 5) of the given length.
 std::string TrackField(int id, int object_type, int num_states, double x = 20.0,

@@ -18,6 +18,7 @@
 #include <sstream>
 #include <streambuf>
 
+#include "protobuf_wire.h"
 #include "occplan/scenario/generator.h"
 #include "occplan/scene/geometry.h"
 #include "occplan/womd/convert.h"
@@ -95,37 +96,12 @@ class NonSeekableBuffer : public std::streambuf {
   std::string data_;
 };
 
-// --- A minimal protobuf wire encoder for hand-made Scenario bytes (test fixture only). -------
-std::string Varint(std::uint64_t v) {
-  std::string out;
-  while (v >= 0x80) {
-    out.push_back(static_cast<char>((v & 0x7F) | 0x80));
-    v >>= 7;
-  }
-  out.push_back(static_cast<char>(v));
-  return out;
-}
-std::string Key(int field, int wire_type) {
-  return Varint(static_cast<std::uint64_t>(field) << 3 | static_cast<std::uint64_t>(wire_type));
-}
-std::string VarintField(int field, std::uint64_t v) {
-  return Key(field, 0) + Varint(v);
-}
-std::string DoubleField(int field, double v) {
-  std::string out = Key(field, 1);
-  char b[8];
-  std::memcpy(b, &v, 8);
-  return out + std::string(b, 8);
-}
-std::string FloatField(int field, float v) {
-  std::string out = Key(field, 5);
-  char b[4];
-  std::memcpy(b, &v, 4);
-  return out + std::string(b, 4);
-}
-std::string BytesField(int field, const std::string& bytes) {
-  return Key(field, 2) + Varint(bytes.size()) + bytes;
-}
+using testing::BytesField;
+using testing::Key;
+using testing::Varint;
+using testing::DoubleField;
+using testing::FloatField;
+using testing::VarintField;
 
 // A tiny scenario: 3 timestamps, current index 1, two tracks, one lane, one stop sign.
 // `packed` writes timestamps and objects_of_interest packed; `reversed` writes every message's
