@@ -68,6 +68,9 @@ void Learn(std::atomic<double>& learnt, double seconds) {
                std::memory_order_relaxed);
 }
 
+/// Thrown from an evaluation past the time limit; Refine catches it (Ipopt rethrows it).
+struct TimeLimitReached {};
+
 class RefinementTnlp : public Ipopt::TNLP {
  public:
   explicit RefinementTnlp(const RefinementNlp& nlp) : nlp_(nlp) {}
@@ -109,19 +112,19 @@ class RefinementTnlp : public Ipopt::TNLP {
   }
 
   bool eval_f(Index, const Number* x, bool, Number& obj_value) override {
-    if (PastTimeLimit()) return false;
+    StopAtTimeLimit(x);
     obj_value = nlp_.Cost(x);
     return std::isfinite(obj_value);
   }
 
   bool eval_grad_f(Index, const Number* x, bool, Number* grad_f) override {
-    if (PastTimeLimit()) return false;
+    StopAtTimeLimit(x);
     nlp_.CostGradient(x, grad_f);
     return true;
   }
 
   bool eval_g(Index, const Number* x, bool, Index, Number* g) override {
-    if (PastTimeLimit()) return false;
+    StopAtTimeLimit(x);
     nlp_.Constraints(x, g);
     return true;
   }
@@ -136,7 +139,7 @@ class RefinementTnlp : public Ipopt::TNLP {
       }
       return true;
     }
-    if (PastTimeLimit()) return false;
+    StopAtTimeLimit(x);
     nlp_.JacobianValues(x, values);
     return true;
   }
@@ -151,7 +154,7 @@ class RefinementTnlp : public Ipopt::TNLP {
       }
       return true;
     }
-    if (PastTimeLimit()) return false;
+    StopAtTimeLimit(x);
     nlp_.HessianValues(x, obj_factor, lambda, values);
     return true;
   }
@@ -166,6 +169,8 @@ class RefinementTnlp : public Ipopt::TNLP {
                              Number, Number, Number, Number, Index, const Ipopt::IpoptData*,
                              Ipopt::IpoptCalculatedQuantities*) override {
     iterations_ = iter;
+    // The iterate of this iteration is the point last evaluated (the accepted trial point).
+    iterate_ = latest_point_;
     // Ipopt checks its own time limit only before an iteration, so it overruns by up to one.
     // Stop here instead when another iteration as long as the longest so far would end past
     // the limit.
@@ -193,23 +198,50 @@ class RefinementTnlp : public Ipopt::TNLP {
     started_ = started;
     time_limit_ = limit;
   }
-  /// True once the time limit has passed; then the solve is stopped for it. Checked in every
-  /// evaluation too, because one iteration (a line search, the restoration phase) can call them
-  /// many times between two intermediate_callback calls: refusing them ends the solve at once.
-  bool PastTimeLimit() {
-    if (std::chrono::steady_clock::now() <= time_limit_) return false;
-    stopped_for_time_ = true;
-    return true;
+  /// Throws TimeLimitReached when the time limit is near, and otherwise remembers x as the
+  /// point last evaluated. Checked in every evaluation, because one iteration (a line search,
+  /// the restoration phase) can call them many times between two intermediate_callback calls.
+  /// The exception ends the solve at once; a refused evaluation (returning false) only makes
+  /// Ipopt cut the step and try again.
+  ///
+  /// Between two evaluations Ipopt runs what no callback can interrupt: factorisations of the
+  /// KKT system (2.4–3 ms each with a few hundred obstacles here, the first 7–9 ms), several in
+  /// one iteration when it corrects the inertia. So the solve stops when twice the longest such
+  /// gap of this solve so far, starting now, would end past the limit. Twice, because an
+  /// iteration that needs more factorisations than any before takes several times the usual
+  /// gap (12.6 ms after fourteen of 2.4–2.9 ms; docs/reliability.md); even twice does not cover
+  /// every such burst.
+  void StopAtTimeLimit(const Number* x) {
+    const auto now = std::chrono::steady_clock::now();
+    if (last_evaluation_ != std::chrono::steady_clock::time_point{})
+      longest_gap_ = std::max(longest_gap_, now - last_evaluation_);
+    if (now + kGapAllowance * longest_gap_ > time_limit_) {
+      stopped_for_time_ = true;
+      throw TimeLimitReached{};
+    }
+    latest_point_.assign(x, x + nlp_.num_variables());
+    last_evaluation_ = std::chrono::steady_clock::now();
   }
   /// True when intermediate_callback stopped the solve for the time limit.
   bool stopped_for_time() const { return stopped_for_time_; }
 
   const std::vector<double>& final_point() const { return final_point_; }
+  /// The iterate at the last intermediate_callback (empty before iteration 0): what a solve
+  /// ended by TimeLimitReached returns, since Ipopt calls no finalize_solution then.
+  const std::vector<double>& iterate() const { return iterate_; }
   int iterations() const { return iterations_; }
 
  private:
+  /// How many of the longest gap between evaluations StopAtTimeLimit keeps free.
+  static constexpr int kGapAllowance = 2;
+
   const RefinementNlp& nlp_;
   std::vector<double> final_point_;
+  std::vector<double> latest_point_;
+  /// When the last evaluation ended, and the longest time from one's end to the next's start.
+  std::chrono::steady_clock::time_point last_evaluation_{};
+  std::chrono::steady_clock::duration longest_gap_{0};
+  std::vector<double> iterate_;
   int iterations_ = 0;
   std::chrono::steady_clock::time_point started_;
   std::chrono::steady_clock::time_point time_limit_ = std::chrono::steady_clock::time_point::max();
@@ -366,19 +398,31 @@ class IpoptRefiner : public Refiner {
     tnlp->set_time_limit(started,
                          started + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                        std::chrono::duration<double>(options.max_wall_time_s)));
-    const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(tnlp);
+    // TimeLimitReached passes through Ipopt (which would otherwise report it as an unknown
+    // exception) to here.
+    app->RethrowNonIpoptException(true);
+    bool reached_time_limit = false;
+    Ipopt::ApplicationReturnStatus status = Ipopt::User_Requested_Stop;
+    try {
+      status = app->OptimizeTNLP(tnlp);
+    } catch (const TimeLimitReached&) {
+      reached_time_limit = true;
+    }
     const RefinementStatus refinement_status =
-        // A solve stopped for time ends as the callback's User_Requested_Stop or, when an
-        // evaluation was refused, as whatever Ipopt makes of that (restoration failed, ...).
-        tnlp->stopped_for_time() && status != Ipopt::Solve_Succeeded &&
-                status != Ipopt::Solved_To_Acceptable_Level
+        // A solve stopped for time ends as the callback's User_Requested_Stop or, stopped in an
+        // evaluation, by TimeLimitReached.
+        reached_time_limit || (tnlp->stopped_for_time() && status != Ipopt::Solve_Succeeded &&
+                               status != Ipopt::Solved_To_Acceptable_Level)
             ? RefinementStatus::kTimeLimit
             : StatusOf(status);
-    RefinementResult result =
-        FinishRefinement(nlp, problem, options, refinement_status, tnlp->final_point(),
-                         "ipopt: " + std::string(IpoptStatusName(status)) + " after " +
-                             std::to_string(tnlp->iterations()) + " iterations",
-                         tnlp->iterations(), started);
+    const std::string ended =
+        reached_time_limit ? std::string("stopped in an evaluation at the time limit")
+                           : std::string(IpoptStatusName(status));
+    RefinementResult result = FinishRefinement(
+        nlp, problem, options, refinement_status,
+        reached_time_limit ? tnlp->iterate() : tnlp->final_point(),
+        "ipopt: " + ended + " after " + std::to_string(tnlp->iterations()) + " iterations",
+        tnlp->iterations(), started);
     result.solver_log = std::move(log);
     return result;
   }
