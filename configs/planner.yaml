@@ -42,6 +42,7 @@ planner:
   static_cover_excess_m: 0.25
   max_static_obstacle_discs: 8
   obstacle_selection_radius_m: 5
+  road_edge_selection_gap_m: 1
   refinement_passes: 2
   fallback_deceleration_mps2: 4
   emergency_deceleration_mps2: 6

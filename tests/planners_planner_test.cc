@@ -275,6 +275,41 @@ TEST(PlannerTest, RefinementObstaclesCoverNearStaticObstaclesButNotBuildingsOrRo
   }
 }
 
+TEST(PlannerTest, RefinementEdgesAreTheRoadEdgesBesideTheWarmStart) {
+  // Road edges at y = ±4 (features 1 and 2; 0.2 m thick). A 4.5 × 1.9 m ego driving straight
+  // at y = 2 has its left side 0.95 m from edge 1's face (4 − 0.1 − 2 − 0.95), within the 1 m
+  // gap, and its right side 4.95 m from edge 2's.
+  const Scene scene = RoadScene();
+  const collision::CollisionWorld world = BuildCollisionWorld(scene, EmptySet(), {});
+  EgoState start;
+  start.y_m = 2.0;
+  start.speed_mps = kSpeed;
+  const EgoTrajectory warm_start =
+      RolloutTrajectory(start, std::vector<EgoControl>(40), 0.1, VehicleLimits{});
+  PlannerOptions options;
+  const std::vector<RefinementEdge> edges =
+      SelectRefinementEdges(world, warm_start, 4.5, 1.9, options);
+  std::set<int> steps;
+  for (const RefinementEdge& e : edges) {
+    EXPECT_EQ(e.label, "road edge 1");
+    EXPECT_NEAR(e.point.y, 4.0, 1e-9);
+    EXPECT_NEAR(e.normal.x, 0.0, 1e-12);
+    EXPECT_NEAR(e.normal.y, -1.0, 1e-12);  // toward the ego
+    EXPECT_NEAR(e.half_thickness_m, 0.1, 1e-12);
+    EXPECT_TRUE(steps.insert(e.step).second) << "step " << e.step << " twice";
+  }
+  EXPECT_EQ(steps.size(), 40u);  // every step after the start
+  // A smaller gap leaves it out; on the lane centre (y = 0) neither edge is near.
+  options.road_edge_selection_gap_m = 0.9;
+  EXPECT_TRUE(SelectRefinementEdges(world, warm_start, 4.5, 1.9, options).empty());
+  options.road_edge_selection_gap_m = 1.0;
+  start.y_m = 0.0;
+  EXPECT_TRUE(SelectRefinementEdges(
+                  world, RolloutTrajectory(start, std::vector<EgoControl>(40), 0.1, VehicleLimits{}),
+                  4.5, 1.9, options)
+                  .empty());
+}
+
 TEST(PlannerTest, StartInCollisionFallsBackToBraking) {
   // A static obstacle around the ego itself.
   const Scene scene = RoadScene({{{-3, -2}, {3, -2}, {3, 2}, {-3, 2}}});

@@ -84,6 +84,39 @@ void CrowdTheMiddleStep(RefinementProblem* problem) {
   problem->obstacles.push_back({k, s.position() - left * 4.2 - ahead * 1.0, 0.5, 1.0, true, "b"});
 }
 
+/// A kerb `offset` [m] to the left of the warm start (negative: to the right) at every step
+/// after the start: a line through that point along the heading, its normal toward the warm
+/// start.
+void AddKerb(RefinementProblem* problem, double offset) {
+  const auto& states = problem->warm_start.states;
+  for (std::size_t k = 1; k < states.size(); ++k) {
+    const EgoState& s = states[k];
+    const Vec2 left{-std::sin(s.heading_rad), std::cos(s.heading_rad)};
+    problem->edges.push_back({static_cast<int>(k), s.position() + left * offset,
+                              left * (offset > 0.0 ? -1.0 : 1.0), 0.1, "kerb"});
+  }
+}
+
+/// Smallest (signed distance − required) over every edge row of a trajectory [m]: each corner
+/// of the ego box against each edge's face, less the clearance margin.
+double WorstEdgeClearance(const RefinementProblem& problem, const RefinementOptions& options,
+                          const EgoTrajectory& trajectory) {
+  double worst = INFINITY;
+  for (const RefinementEdge& e : problem.edges) {
+    const EgoState& s = trajectory.states.at(e.step);
+    const Vec2 ahead{std::cos(s.heading_rad), std::sin(s.heading_rad)};
+    const Vec2 left{-ahead.y, ahead.x};
+    for (double along : {-0.5, 0.5})
+      for (double across : {-0.5, 0.5}) {
+        const Vec2 corner = s.position() + ahead * (along * problem.ego_length_m) +
+                            left * (across * problem.ego_width_m);
+        worst = std::min(worst, (corner - e.point).Dot(e.normal) - e.half_thickness_m -
+                                    options.clearance_margin_m);
+      }
+  }
+  return worst;
+}
+
 /// Smallest (distance − required) over every hard obstacle and ego disc of a trajectory [m].
 double WorstClearance(const RefinementProblem& problem, const RefinementOptions& options,
                       const EgoTrajectory& trajectory) {
@@ -166,6 +199,7 @@ TEST_P(DerivativeTest, DerivativesMatchCentralDifferences) {
   RefinementProblem problem = CurvedProblem();
   AddObstaclesBeside(&problem);
   CrowdTheMiddleStep(&problem);
+  AddKerb(&problem, -2.4);
   RefinementOptions options;
   options.clearance_softmin_sharpness_per_m = GetParam();
   const internal::RefinementNlp nlp(problem, options);
@@ -378,6 +412,33 @@ TEST_P(RefinerTest, KeepsClearOfAHardObstacleOnTheWarmStartPath) {
     EXPECT_FALSE(result.violated_constraints.empty()) << result.message;
 }
 
+TEST_P(RefinerTest, KeepsTheBoxOffAKerbThatTheReferencePathCrowds) {
+  // The reference path runs 1.2 m left of the straight warm start, so the lateral cost pulls
+  // the ego left; a kerb 1.8 m left of the warm start (face at 1.7 m) leaves room for the box's
+  // left side up to 1.7 − 0.2 (margin) = 1.5 m, i.e. its centre up to y = 0.6 m.
+  RefinementProblem problem = StraightProblem(8.0, 8.0);
+  problem.reference_path = {{-10.0, 1.2}, {50.0, 1.2}, {200.0, 1.2}};
+  RefinementOptions options = Patient();
+  options.lateral_offset_weight = 5.0;
+  const std::unique_ptr<Refiner> refiner = MakeRefiner(GetParam());
+  const RefinementResult free = refiner->Refine(problem, options);
+  // Without the kerb the refinement goes where the kerb would be: the test below can fail.
+  ASSERT_EQ(free.status, RefinementStatus::kSolved) << free.message;
+  AddKerb(&problem, 1.8);
+  ASSERT_LT(WorstEdgeClearance(problem, options, free.trajectory), -options.rollout_tolerance);
+
+  const RefinementResult kept = refiner->Refine(problem, options);
+  ASSERT_TRUE(kept.status == RefinementStatus::kSolved ||
+              kept.status == RefinementStatus::kAcceptable)
+      << kept.message;
+  EXPECT_EQ(Joined(kept.violated_constraints), "");
+  EXPECT_EQ(Joined(CheckTrajectory(kept.trajectory, problem.limits)), "");
+  EXPECT_GE(WorstEdgeClearance(problem, options, kept.trajectory), -options.rollout_tolerance)
+      << kept.message;
+  // It still moves toward the reference path as far as the kerb lets it.
+  EXPECT_GT(kept.trajectory.states.back().y_m, 0.3);
+}
+
 TEST_P(RefinerTest, MalformedProblemsThrowNamingTheField) {
   const std::unique_ptr<Refiner> refiner = MakeRefiner(GetParam());
   RefinementProblem problem = StraightProblem(5.0, 10.0);
@@ -399,6 +460,23 @@ TEST_P(RefinerTest, MalformedProblemsThrowNamingTheField) {
   problem = StraightProblem(5.0, 10.0);
   problem.obstacles.push_back({41, {1.0, 1.0}, 0.5, 1.0, true, "late"});
   EXPECT_THROW(refiner->Refine(problem, RefinementOptions{}), std::invalid_argument);
+  problem = StraightProblem(5.0, 10.0);
+  problem.edges.push_back({5, {1.0, 2.0}, {0.0, -2.0}, 0.1, "kerb"});
+  try {
+    refiner->Refine(problem, RefinementOptions{});
+    ADD_FAILURE() << "a normal of length 2 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("edges[0] ('kerb').normal length"), std::string::npos)
+        << e.what();
+  }
+  problem.edges = {{0, {1.0, 2.0}, {0.0, -1.0}, 0.1, "kerb"}};
+  try {
+    refiner->Refine(problem, RefinementOptions{});
+    ADD_FAILURE() << "an edge at the start step accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("edges[0] ('kerb').step"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST_P(RefinerTest, AnObstacleOnTheStartIsReportedWithLabels) {

@@ -29,7 +29,6 @@ namespace {
 const std::map<std::string, std::string> kKnownFailures = {
     {"parking_lot_exit_blocked_view_matchinformer", "progress 0.8 m < 5 m"},
     {"parking_lot_exit_blocked_view_oracle", "progress 3.2 m < 5 m"},
-    {"double_parked_van_oncoming_traffic_oracle", "progress 4.6 m < 10 m"},
 };
 
 struct Episode {

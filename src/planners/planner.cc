@@ -182,6 +182,47 @@ std::vector<RefinementObstacle> SelectRefinementObstacles(const collision::Colli
   return obstacles;
 }
 
+std::vector<RefinementEdge> SelectRefinementEdges(const collision::CollisionWorld& world,
+                                                  const EgoTrajectory& warm_start,
+                                                  double ego_length_m, double ego_width_m,
+                                                  const PlannerOptions& options) {
+  std::vector<RefinementEdge> edges;
+  const double half_diagonal = 0.5 * std::hypot(ego_length_m, ego_width_m);
+  for (std::size_t step = 1; step < warm_start.states.size(); ++step) {
+    const EgoState& state = warm_start.states[step];
+    const Vec2 centre = state.position();
+    for (int index : world.ObjectsNear(centre, half_diagonal + options.road_edge_selection_gap_m,
+                                       state.t_s, state.t_s, 0.0)) {
+      const collision::WorldObject& object = world.objects()[index];
+      if (object.kind != collision::ObjectKind::kRoadEdge) continue;
+      const OrientedBox& box = object.footprint;
+      const Vec2 along{std::cos(box.heading), std::sin(box.heading)};
+      Vec2 normal{-along.y, along.x};
+      const Vec2 offset = centre - box.center;
+      if (std::fabs(offset.Dot(along)) > 0.5 * box.length) continue;  // beyond its ends
+      double side = offset.Dot(normal);
+      if (side < 0.0) {
+        normal = normal * -1.0;
+        side = -side;
+      }
+      // The box's nearest corner: its extent toward the line is the half length and width
+      // projected on the normal.
+      const double c = std::cos(state.heading_rad), s = std::sin(state.heading_rad);
+      const double reach = 0.5 * ego_length_m * std::fabs(c * normal.x + s * normal.y) +
+                           0.5 * ego_width_m * std::fabs(-s * normal.x + c * normal.y);
+      if (side - reach - 0.5 * box.width > options.road_edge_selection_gap_m) continue;
+      RefinementEdge edge;
+      edge.step = static_cast<int>(step);
+      edge.point = box.center;
+      edge.normal = normal;
+      edge.half_thickness_m = 0.5 * box.width;
+      edge.label = "road edge " + std::to_string(object.map_feature_id);
+      edges.push_back(std::move(edge));
+    }
+  }
+  return edges;
+}
+
 void ValidatePlannerOptions(const PlannerOptions& options) {
   if (!(options.deadline_ms > 0.0) || !std::isfinite(options.deadline_ms))
     throw std::invalid_argument(FieldError("deadline_ms", options.deadline_ms, "must be > 0"));
@@ -220,6 +261,10 @@ void ValidatePlannerOptions(const PlannerOptions& options) {
   if (options.max_static_obstacle_discs < 1)
     throw std::invalid_argument(FieldError("max_static_obstacle_discs",
                                            options.max_static_obstacle_discs, "must be >= 1"));
+  if (!(options.road_edge_selection_gap_m >= 0.0) ||
+      !std::isfinite(options.road_edge_selection_gap_m))
+    throw std::invalid_argument(FieldError("road_edge_selection_gap_m",
+                                           options.road_edge_selection_gap_m, "must be >= 0"));
   if (!(options.obstacle_selection_radius_m >= 0.0) ||
       !std::isfinite(options.obstacle_selection_radius_m))
     throw std::invalid_argument(FieldError("obstacle_selection_radius_m",
@@ -577,6 +622,8 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
       problem.reference_path = reference_path;
       problem.reference_speed_mps = sampler.reference_speed_mps;
       problem.obstacles = SelectRefinementObstacles(world, sampled.trajectory, options);
+      problem.edges = SelectRefinementEdges(world, sampled.trajectory, ego_now.length,
+                                            ego_now.width, options);
       const std::unique_ptr<Refiner> refiner = MakeRefiner(options.refiner);
       // Pass 1 uses the obstacles near the warm start. When its trajectory is rejected because
       // it moved into an object the selection did not hold, the next pass adds the obstacles
@@ -621,7 +668,18 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
               });
           if (!known) problem.obstacles.push_back(std::move(o));
         }
-        if (problem.obstacles.size() == before) break;  // Nothing new to hold: a road edge.
+        const std::size_t edges_before = problem.edges.size();
+        for (RefinementEdge& e : SelectRefinementEdges(world, refined.trajectory, ego_now.length,
+                                                       ego_now.width, options)) {
+          const bool known = std::any_of(
+              problem.edges.begin(), problem.edges.begin() + edges_before,
+              [&e](const RefinementEdge& p) {
+                return p.step == e.step && p.point == e.point && p.label == e.label;
+              });
+          if (!known) problem.edges.push_back(std::move(e));
+        }
+        if (problem.obstacles.size() == before && problem.edges.size() == edges_before)
+          break;  // Nothing new to hold.
       }
       for (std::size_t i = 0; i < rejections.size(); ++i)
         result.refinement_status += (i == 0 ? "; rejected: " : "; pass " + std::to_string(i + 1) +

@@ -327,6 +327,7 @@ void Describe(PlannerOptions* o, Section* s) {
   s->Real("static_cover_excess_m", &o->static_cover_excess_m);
   s->Integer("max_static_obstacle_discs", &o->max_static_obstacle_discs);
   s->Real("obstacle_selection_radius_m", &o->obstacle_selection_radius_m);
+  s->Real("road_edge_selection_gap_m", &o->road_edge_selection_gap_m);
   s->Integer("refinement_passes", &o->refinement_passes);
   s->Real("fallback_deceleration_mps2", &o->fallback_deceleration_mps2);
   s->Real("emergency_deceleration_mps2", &o->emergency_deceleration_mps2);

@@ -29,6 +29,9 @@ enum class TermKind {
   kDynamicsSteering,     ///< δ_{k+1}, δ_k, ω_k (linear).
   kLateralAcceleration,  ///< v_k, δ_k.
   kClearance,            ///< x_k, y_k, θ_k; p = centre x, centre y, disc offset.
+  /// x_k, y_k, θ_k; p = line point x, y, unit normal x, y, corner offset along, across the
+  /// heading: the corner's signed distance from the line.
+  kEdgeClearance,
   /// x_k, y_k, θ_k; p = disc offset, β; NlpTerm::targets = (centre x, centre y, required
   /// distance) per obstacle: the soft minimum of the disc's clearance gaps.
   kClearanceSoftMin,
@@ -255,6 +258,12 @@ T TermValue(const NlpTerm& t, const T* v, double dt, double wheelbase_m) {
       return (1.0 / wheelbase_m) * (v[0] * v[0] * Tan(v[1]));
     case TermKind::kClearance:
       return DiscDistance(v, p);
+    case TermKind::kEdgeClearance: {
+      const T c = Cos(v[2]), sn = Sin(v[2]);
+      const T corner_x = v[0] + p[4] * c - p[5] * sn;
+      const T corner_y = v[1] + p[4] * sn + p[5] * c;
+      return p[2] * (corner_x - p[0]) + p[3] * (corner_y - p[1]);
+    }
     case TermKind::kClearanceSoftMin: {
       // softmin_β(g_i) = m − log Σ exp(−β (g_i − m)) / β with m the least gap's value (any
       // constant m gives the same function; this one keeps the exponentials in (0, 1]).
@@ -442,6 +451,35 @@ RefinementNlp::RefinementNlp(const RefinementProblem& problem, const RefinementO
       if (!soft_min) add_row(std::move(term), required, kNoBound, label, "m");
     }
     if (soft_min && obstacle.step > 0) hard_by_step[obstacle.step].push_back(&obstacle);
+  }
+  // Road edges: the two box corners nearest the line at the warm start, one row each.
+  for (const RefinementEdge& edge : problem.edges) {
+    const EgoState& at = warm_start_rollout_.states[edge.step];
+    const double half_length = 0.5 * problem.ego_length_m, half_width = 0.5 * problem.ego_width_m;
+    std::array<std::pair<double, int>, 4> corners;
+    const double offsets[4][2] = {{half_length, half_width},
+                                  {half_length, -half_width},
+                                  {-half_length, half_width},
+                                  {-half_length, -half_width}};
+    for (int c = 0; c < 4; ++c) {
+      const double x = at.x_m + offsets[c][0] * std::cos(at.heading_rad) -
+                       offsets[c][1] * std::sin(at.heading_rad);
+      const double y = at.y_m + offsets[c][0] * std::sin(at.heading_rad) +
+                       offsets[c][1] * std::cos(at.heading_rad);
+      corners[c] = {edge.normal.x * (x - edge.point.x) + edge.normal.y * (y - edge.point.y), c};
+    }
+    std::sort(corners.begin(), corners.end());
+    for (int i = 0; i < 2; ++i) {
+      const int c = corners[i].second;
+      add_row(make(TermKind::kEdgeClearance,
+                   {state(edge.step, kX), state(edge.step, kY), state(edge.step, kHeading)},
+                   {edge.point.x, edge.point.y, edge.normal.x, edge.normal.y, offsets[c][0],
+                    offsets[c][1]}),
+              edge.half_thickness_m + options.clearance_margin_m, kNoBound,
+              "clearance '" + edge.label + "' step " + std::to_string(edge.step) + " corner " +
+                  std::to_string(c),
+              "m");
+    }
   }
   for (int k = 1; k <= num_steps_ && soft_min; ++k) {
     const std::vector<const RefinementObstacle*>& hard = hard_by_step[k];
@@ -865,6 +903,19 @@ void ValidateRefinement(const RefinementProblem& problem, const RefinementOption
             "must be finite and >= 0");
     Require(o.weight >= 0.0 && std::isfinite(o.weight), r + "weight", o.weight,
             "must be finite and >= 0");
+  }
+  for (std::size_t i = 0; i < problem.edges.size(); ++i) {
+    const RefinementEdge& e = problem.edges[i];
+    const std::string r = p + "edges[" + std::to_string(i) + "] ('" + e.label + "').";
+    Require(e.step >= 1 && e.step <= steps, r + "step", e.step,
+            "must be a step of the warm start after the start, in [1, N]");
+    RequireFinite(r + "point.x", e.point.x);
+    RequireFinite(r + "point.y", e.point.y);
+    const double norm = std::hypot(e.normal.x, e.normal.y);
+    Require(std::isfinite(norm) && std::fabs(norm - 1.0) <= 1e-6, r + "normal length", norm,
+            "must be a unit vector");
+    Require(e.half_thickness_m >= 0.0 && std::isfinite(e.half_thickness_m),
+            r + "half_thickness_m", e.half_thickness_m, "must be finite and >= 0");
   }
   const std::string q = "RefinementOptions.";
   auto weight = [&](const char* field, double value) {

@@ -84,6 +84,11 @@ struct PlannerOptions {
   /// box's half length (2.25 m) plus about 3 m of room for the refinement to move the ego;
   /// each obstacle is a constraint row or cost term, and rows cost solve time.
   double obstacle_selection_radius_m = 5.0;
+  /// A road-edge segment becomes refinement rows at step k (RefinementEdge) when the warm
+  /// start's state k lies alongside it (its centre projects inside the segment) and the ego
+  /// box's nearest corner is within this distance [m] of the edge's face, >= 0. 1 m: the edges
+  /// of the ego's own lane and of a lane it swings into, not those across the road.
+  double road_edge_selection_gap_m = 1.0;
   /// Refinement solves per cycle, >= 1. When a refined trajectory fails verification because it
   /// moved into an object its obstacle selection (made around the warm start) did not hold,
   /// the next pass adds the obstacles near the rejected trajectory and solves again from the
@@ -128,10 +133,20 @@ collision::CollisionWorld BuildCollisionWorld(const Scene& scene, const Hypothes
 /// than options.max_static_obstacle_width_m (see static_cover_excess_m) whose shape comes
 /// within options.obstacle_selection_radius_m of the warm start's state k. Hard when the
 /// object's weight is >= options.forbid_weight_threshold. Labels "hypothesis H mode M" and
-/// "static obstacle ID" (the map feature id). Road edges are not among them.
+/// "static obstacle ID" (the map feature id). Road edges are not among them (see
+/// SelectRefinementEdges).
 std::vector<RefinementObstacle> SelectRefinementObstacles(const collision::CollisionWorld& world,
                                                           const EgoTrajectory& warm_start,
                                                           const PlannerOptions& options);
+
+/// The refinement's road edges for a warm start: at each step k >= 1, every road-edge segment
+/// of the world whose centre line the warm start's state k projects inside, and whose face the
+/// ego box (ego_length_m × ego_width_m) comes within options.road_edge_selection_gap_m of, as
+/// a line with its normal toward the state's side. Labels "road edge ID" (the map feature id).
+std::vector<RefinementEdge> SelectRefinementEdges(const collision::CollisionWorld& world,
+                                                  const EgoTrajectory& warm_start,
+                                                  double ego_length_m, double ego_width_m,
+                                                  const PlannerOptions& options);
 
 /// A straight-ahead stop from `start`: `steps` controls of `step_s` [s], acceleration
 /// −deceleration_mps2 and a steering rate driving δ to 0, rolled out with RolloutTrajectory (so

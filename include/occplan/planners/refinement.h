@@ -47,6 +47,24 @@ struct RefinementObstacle {
   std::string label;
 };
 
+/// A line the ego box must keep to one side of at one step: a road-edge segment alongside the
+/// warm start. The two corners of the ego box nearest the line at the warm start's state each
+/// get a row: normal · (corner − point) >= half_thickness_m + clearance_margin_m. Exact for a
+/// box against a straight kerb, where a disc cover of the edge would narrow the road by the
+/// discs' bulge (and the ego's discs by theirs).
+struct RefinementEdge {
+  /// Time step k in [1, N] (the ego's state k).
+  int step = 1;
+  /// A point on the segment's centre line [m], scene frame.
+  Vec2 point;
+  /// Unit normal of the line, pointing to the side the ego must keep to (the warm start's).
+  Vec2 normal{0.0, 1.0};
+  /// Half the edge's thickness [m], >= 0: the face the corners keep clear of.
+  double half_thickness_m = 0.0;
+  /// Names the edge in constraint labels ("road edge 12").
+  std::string label;
+};
+
 /// Everything the refinement needs about one planning cycle.
 struct RefinementProblem {
   /// The ego's state at t = 0 (scene frame). Its speed and steering are clamped to the limits,
@@ -70,6 +88,8 @@ struct RefinementProblem {
   /// Discs to avoid (hard) or to stay away from (soft). Only those near the warm start should
   /// be given: each hard one is a constraint row, and rows cost solve time.
   std::vector<RefinementObstacle> obstacles;
+  /// Road-edge lines near the warm start (two rows each).
+  std::vector<RefinementEdge> edges;
 };
 
 /// Weights, tolerances and solver settings. Cost terms are summed over the N steps.
