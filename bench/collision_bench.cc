@@ -73,7 +73,7 @@ void BM_BuildWorld(benchmark::State& state) {
   }
   state.counters["objects"] = static_cast<double>(objects.size());
 }
-BENCHMARK(BM_BuildWorld)->Arg(5000)->Arg(20000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BuildWorld)->Arg(1000)->Arg(5000)->Arg(20000)->Arg(60000)->Unit(benchmark::kMillisecond);
 
 void BM_InCollision(benchmark::State& state) {
   const CollisionWorld world(AgentSlices(static_cast<int>(state.range(0)), 2));
