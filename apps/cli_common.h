@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <cstdlib>
+#include <filesystem>
 #include <initializer_list>
 #include <stdexcept>
 #include <string>
@@ -72,17 +73,26 @@ struct InputFlags {
   }
 };
 
-/// Throws std::runtime_error naming `path` unless its extension (any case) is one of `allowed`.
-inline void CheckOutputExtension(const std::string& path,
-                                 std::initializer_list<const char*> allowed) {
+/// Throws std::runtime_error naming `path` unless its extension (any case) is one of `allowed`
+/// and the directory it goes in exists. Checked before any work, so that a typo in a
+/// directory does not throw away a long run when the result is written (decision:
+/// docs/bad-input-catalogue.md, after the missing-flag rows).
+inline void CheckOutputFile(const std::string& path, std::initializer_list<const char*> allowed) {
   const std::string ext = LowerExtension(path);
   std::string list;
+  bool known = false;
   for (const char* a : allowed) {
-    if (ext == a) return;
+    known = known || ext == a;
     list += std::string(list.empty() ? "" : ", ") + a;
   }
-  throw std::runtime_error(path + ": unsupported output extension '" + ext + "' (use " + list +
-                           ")");
+  if (!known)
+    throw std::runtime_error(path + ": unsupported output extension '" + ext + "' (use " + list +
+                             ")");
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  std::error_code error;
+  if (!parent.empty() && !std::filesystem::is_directory(parent, error))
+    throw std::runtime_error(path + ": the directory '" + parent.string() +
+                             "' does not exist (occplan does not create it)");
 }
 
 /// A `--shard I/N` flag: part I of N of a job that runs in pieces (evaluate, compare).

@@ -236,7 +236,7 @@ int Main(int argc, char** argv) {
     return 0;
   }
   if (*generate) {
-    CheckOutputExtension(gen_out, {".yaml", ".yml"});
+    CheckOutputFile(gen_out, {".yaml", ".yml"});
     GeneratorOptions gen;
     if (gen_layout != "random") gen.layout = ParseLayoutKind(gen_layout);
     const ScenarioSpec spec = GenerateScenarioSpec(gen, gen_seed);
@@ -258,7 +258,7 @@ int Main(int argc, char** argv) {
     return 0;
   }
   if (*render) {
-    CheckOutputExtension(render_out, {".png", ".svg"});
+    CheckOutputFile(render_out, {".png", ".svg"});
     const ObservationOptions options = render_flags.ToOptions();
     const Scene scene = LoadSceneInput(render_input, render_input_flags.options);
     const Observation obs = Observe(scene, options, render_flags.seed);
@@ -267,7 +267,7 @@ int Main(int argc, char** argv) {
     return 0;
   }
   if (*convert) {
-    CheckOutputExtension(convert_out, {".yaml", ".yml", ".tfrecord"});
+    CheckOutputFile(convert_out, {".yaml", ".yml", ".tfrecord"});
     if (convert_all) {
       if (!IsWomdInput(convert_input) || LowerExtension(convert_out) != ".tfrecord")
         throw std::runtime_error("--all-records needs a WOMD input and a .tfrecord output");

@@ -73,8 +73,8 @@ int RunPlan(const PlanFlags& flags) {
   if (flags.out_path.empty()) throw std::runtime_error("--out FILE.json is required");
   if (flags.predictor.empty()) throw std::runtime_error("--predictor NAME is required");
   // Every flag is checked before anything is computed or written.
-  CheckOutputExtension(flags.out_path, {".json"});
-  if (!flags.picture_path.empty()) CheckOutputExtension(flags.picture_path, {".png", ".svg"});
+  CheckOutputFile(flags.out_path, {".json"});
+  if (!flags.picture_path.empty()) CheckOutputFile(flags.picture_path, {".png", ".svg"});
   CheckPredictorFlags(flags.predictor, flags.model_path, flags.observe.occlusion_level);
   const std::vector<std::string> refiners = planners::RefinerNames();
   if (std::find(refiners.begin(), refiners.end(), config.planner.refiner) == refiners.end())

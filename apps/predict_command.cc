@@ -83,8 +83,8 @@ void SavePredictionPicture(const Scene& scene, const Observation& obs, const Pre
 }
 
 int RunPredict(const PredictFlags& flags) {
-  CheckOutputExtension(flags.out_path, {".json"});
-  if (!flags.picture_path.empty()) CheckOutputExtension(flags.picture_path, {".png", ".svg"});
+  CheckOutputFile(flags.out_path, {".json"});
+  if (!flags.picture_path.empty()) CheckOutputFile(flags.picture_path, {".png", ".svg"});
   if (!(flags.threshold >= 0.0 && flags.threshold <= 1.0))
     throw std::runtime_error(fmt::format("--threshold {} must be in [0, 1]", flags.threshold));
   model::SetComputeThreads(flags.threads);

@@ -75,8 +75,8 @@ show(0);
 
 int RunSimulate(const SimulateFlags& flags) {
   // Every flag is checked before anything is computed or written.
-  CheckOutputExtension(flags.out_path, {".json"});
-  if (!flags.picture_path.empty()) CheckOutputExtension(flags.picture_path, {".png", ".svg"});
+  CheckOutputFile(flags.out_path, {".json"});
+  if (!flags.picture_path.empty()) CheckOutputFile(flags.picture_path, {".png", ".svg"});
   CheckPredictorFlags(flags.predictor, flags.model_path, flags.observe.occlusion_level);
   if (!(flags.replan_every_s > 0.0) || !std::isfinite(flags.replan_every_s))
     throw std::runtime_error(fmt::format("--replan-every {} must be > 0", flags.replan_every_s));

@@ -792,6 +792,15 @@ const std::vector<Row>& Rows() {
                  Cli({"plan", "generated:straight:3", "--predictor", "none", "--picture",
                       "@/plan.png"}),
                  {"--out"}, {"plan.png"}});
+    // An output file in a directory that does not exist: refused before the episode runs.
+    r.push_back({"OutputDirectoryMissingSimulate",
+                 Cli({"simulate", "generated:straight:3", "--predictor", "none", "--duration",
+                      "1", "--out", "@/no-such-dir/episode.json"}),
+                 {"no-such-dir", "does not exist"}, {"no-such-dir"}});
+    r.push_back({"OutputDirectoryMissingPlanPicture",
+                 Cli({"plan", "generated:straight:3", "--predictor", "none", "--out",
+                      "@/plan.json", "--picture", "@/no-such-dir/plan.png"}),
+                 {"no-such-dir/plan.png", "does not exist"}, {"plan.json", "no-such-dir"}});
     return r;
   }();
   return rows;
