@@ -25,8 +25,11 @@ ModelOutput RandomOutput(int64_t b, int64_t n, int64_t classes, int64_t modes) {
   ModelOutput out;
   out.class_logits = torch::randn({b, n, classes}).requires_grad_(true);
   out.position = (5.0 * torch::randn({b, n, 2})).requires_grad_(true);
-  out.heading = torch::nn::functional::normalize(
-                    torch::randn({b, n, 2}), torch::nn::functional::NormalizeFuncOptions().dim(-1))
+  // Unit vectors, normalised by hand: torch::nn::functional::normalize's options (an empty
+  // c10::optional) set off GCC's -Wmaybe-uninitialized in LibTorch's inline code under the asan
+  // preset (-O1 with -fsanitize), a false positive that -Werror turns into a build failure.
+  const torch::Tensor heading = torch::randn({b, n, 2});
+  out.heading = (heading / heading.norm(2, -1, /*keepdim=*/true).clamp_min(1e-12))
                     .requires_grad_(true);
   out.trajectories = (5.0 * torch::randn({b, n, modes, kFutureSteps, 2})).requires_grad_(true);
   out.mode_logits = torch::randn({b, n, modes}).requires_grad_(true);
