@@ -30,6 +30,7 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -40,7 +41,6 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <random>
-#include <regex>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -196,11 +196,18 @@ struct Check {
   }
 };
 
-/// Whether `name` is a temporary file of WriteFileAtomically for one of `finals`.
+/// Whether `name` is a temporary file of WriteFileAtomically for one of `finals`: FINAL.tmp.XXXXXX
+/// with six letters or digits. (Matched by hand: <regex> sets off GCC's -Wmaybe-uninitialized
+/// in libstdc++ under the asan preset, a false positive that -Werror makes a build failure.)
 bool IsTemporaryOf(const std::string& name, const std::set<std::string>& finals) {
-  static const std::regex pattern(R"((.+)\.tmp\.[A-Za-z0-9]{6})");
-  std::smatch match;
-  return std::regex_match(name, match, pattern) && finals.count(match[1].str()) > 0;
+  constexpr std::size_t kSuffix = 6;
+  const std::string marker = ".tmp.";
+  if (name.size() < marker.size() + kSuffix + 1) return false;
+  const std::size_t at = name.size() - kSuffix - marker.size();
+  if (name.compare(at, marker.size(), marker) != 0) return false;
+  for (std::size_t i = name.size() - kSuffix; i < name.size(); ++i)
+    if (!std::isalnum(static_cast<unsigned char>(name[i]))) return false;
+  return finals.count(name.substr(0, at)) > 0;
 }
 
 // ---------------------------------------------------------------------------------------------
