@@ -4,6 +4,7 @@
 #include "occplan/model/informer.h"
 #include "occplan/train/checkpoint.h"
 #include "test_utils.h"
+#include "tiny_model_config.h"
 
 namespace occplan::testing {
 
@@ -18,25 +19,7 @@ std::string SaveFreshCheckpoint(const std::string& preset, const std::string& pa
 }
 
 model::ModelConfig TinyTrainingConfig() {
-  model::ModelConfig c;
-  c.variant = model::Variant::kMatchInformer;
-  c.d_model = 16;
-  c.heads = 2;
-  c.feedforward_width = 32;
-  c.encoder_layers = 1;
-  c.decoder_layers = 1;
-  c.dropout = 0.1;  // exercises the generator state on resume
-  c.agent_mlp_hidden = {16};
-  c.polyline_point_widths = {16};
-  c.polyline_pooled_hidden = {16};
-  c.anchor_mlp_hidden = {16};
-  c.token_mlp_width = 32;
-  c.token_mlp_hidden = {32};
-  c.trajectory_head_hidden = {32};
-  c.mode_head_hidden = {16};
-  c.class_head_hidden = {16};
-  c.position_head_hidden = {16};
-  c.num_modes = 2;
+  model::ModelConfig c = TinyModelArchitecture();
   c.train.steps = 6;
   c.train.batch_size = 2;
   c.train.lr_peak = 1e-3;

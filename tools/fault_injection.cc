@@ -53,6 +53,7 @@
 #include "occplan/scene/atomic_file.h"
 #include "occplan/train/checkpoint.h"
 #include "occplan/train/trainer.h"
+#include "../tests/tiny_model_config.h"
 
 namespace fs = std::filesystem;
 
@@ -210,31 +211,21 @@ bool IsTemporaryOf(const std::string& name, const std::set<std::string>& finals)
   return finals.count(name.substr(0, at)) > 0;
 }
 
+/// "CHECK: kill points: A, B, ...", one line.
+void PrintKillPoints(const std::string& check, const std::vector<std::string>& points) {
+  std::printf("%s: kill points: ", check.c_str());
+  for (std::size_t i = 0; i < points.size(); ++i)
+    std::printf("%s%s", i ? ", " : "", points[i].c_str());
+  std::printf("\n");
+}
+
 // ---------------------------------------------------------------------------------------------
 // Training.
 
-/// A MatchInformer small enough for a step of about a tenth of a second on one thread, with
-/// dropout (the generator state must survive a resume) and a checkpoint every other step.
+/// The tests' tiny MatchInformer (tests/tiny_model_config.h) with a checkpoint every other
+/// step.
 model::ModelConfig TinyConfig(int steps) {
-  model::ModelConfig c;
-  c.variant = model::Variant::kMatchInformer;
-  c.d_model = 16;
-  c.heads = 2;
-  c.feedforward_width = 32;
-  c.encoder_layers = 1;
-  c.decoder_layers = 1;
-  c.dropout = 0.1;
-  c.agent_mlp_hidden = {16};
-  c.polyline_point_widths = {16};
-  c.polyline_pooled_hidden = {16};
-  c.anchor_mlp_hidden = {16};
-  c.token_mlp_width = 32;
-  c.token_mlp_hidden = {32};
-  c.trajectory_head_hidden = {32};
-  c.mode_head_hidden = {16};
-  c.class_head_hidden = {16};
-  c.position_head_hidden = {16};
-  c.num_modes = 2;
+  model::ModelConfig c = testing::TinyModelArchitecture();
   c.train.steps = steps;
   c.train.batch_size = 2;
   c.train.lr_peak = 1e-3;
@@ -505,10 +496,7 @@ Check TrainCheck(const Flags& flags, const std::string& work, std::mt19937_64& r
     check.Fail("the logs' rows differ (elapsed time left out)");
   if (ReadWholeFile(dir + "/killed/config.yaml") != ReadWholeFile(dir + "/whole/config.yaml"))
     check.Fail("config.yaml differs");
-  std::printf("train: kill points: ");
-  for (std::size_t i = 0; i < points.size(); ++i)
-    std::printf("%s%s", i ? ", " : "", points[i].c_str());
-  std::printf("\n");
+  PrintKillPoints("train", points);
   std::printf(
       "SUMMARY train: %s: %d kills over %d runs (%d resumed from a checkpoint), every file "
       "complete after each kill; %s; final "
@@ -660,10 +648,7 @@ Check KilledRerunCheck(const Flags& flags, const std::string& name, const std::s
   int present = 0;
   CheckResults(killed_dir + "/out", whole_dir + "/out", finals, unchecked, normalize, true, check,
                &temporaries, &present, "after the rerun");
-  std::printf("%s: kill points: ", name.c_str());
-  for (std::size_t i = 0; i < points.size(); ++i)
-    std::printf("%s%s", i ? ", " : "", points[i].c_str());
-  std::printf("\n");
+  PrintKillPoints(name, points);
   std::printf(
       "SUMMARY %s: %s: %d of %d runs killed (result files present after %d of the kills), "
       "every result file present after a kill complete and equal to the uninterrupted run's; "
