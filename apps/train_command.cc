@@ -24,6 +24,7 @@ struct TrainFlags {
   std::int64_t steps = 0;
   std::int64_t stop_at = 0;
   bool resume = false;
+  std::string init_from;
   int threads = 1;
   std::uint64_t seed = 0;
   bool seed_given = false;
@@ -142,6 +143,7 @@ int RunTrain(const TrainFlags& flags) {
   options.steps = flags.steps;
   options.stop_at_step = flags.stop_at;
   options.resume = flags.resume;
+  options.init_from = flags.init_from;
   options.threads = flags.threads;
   if (flags.seed_given) options.seed = flags.seed;
   options.validation_samples = flags.validation_samples;
@@ -192,6 +194,12 @@ CLI::App* AddTrainCommand(CLI::App& app, std::function<int()>* handler) {
                   "(default: runs/<config name>)");
   cmd->add_flag("--resume", flags->resume,
                 "Continue the run in --out from its checkpoint (same data, optimiser and step)");
+  cmd->add_option("--init-from", flags->init_from,
+                  "Fine-tune: start from this checkpoint's weights with a fresh optimiser and "
+                  "schedule, on the training samples after those it saw; its network must be "
+                  "--config's, its loss settings may differ")
+      ->check(CLI::ExistingFile)
+      ->excludes("--resume");
   cmd->add_option("--threads", flags->threads, "Torch and sample-making threads")
       ->capture_default_str()
       ->check(kPositive);

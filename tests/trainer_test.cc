@@ -152,6 +152,65 @@ TEST_F(TrainerTest, RefusesToOverwriteARunWithoutResume) {
   ExpectRuntimeError([&] { Train(o); }, {"checkpoint.pt", "--resume"});
 }
 
+TEST_F(TrainerTest, FineTuneStartsFromTheCheckpointsWeightsOnNewSamplesWithItsOwnLoss) {
+  const std::string root = occplan::testing::TempDir();
+  TrainOptions base_run = TinyRun(root + "/base");
+  base_run.config.dropout = 0.0;  // the first step's loss is then a function of the weights
+  base_run.validation_samples = 0;
+  const TrainResult base = Train(base_run);
+  const int batch_size = static_cast<int>(base_run.config.train.batch_size);
+  const std::int64_t base_samples = base.steps_done * batch_size;
+
+  TrainOptions tune = TinyRun(root + "/tune");
+  tune.config = base_run.config;
+  tune.config.no_class_weight = 0.4;  // a loss setting: may differ
+  tune.config.train.steps = 2;
+  tune.validation_samples = 0;
+  tune.init_from = base.checkpoint_path;
+  const TrainResult tuned = Train(tune);
+  EXPECT_EQ(tuned.first_step, 0);
+  EXPECT_EQ(tuned.steps_done, 2);
+
+  // Its first step's loss (taken before the update) is the base model's loss on the samples
+  // after the base run's, under the fine-tune's no-class weight.
+  InferenceModel start = LoadModelForInference(base.checkpoint_path);
+  start.network->train();
+  const SampleSource source(Split::kTrain, TinyData());
+  const Batch batch = MakeBatch(source, base_samples, batch_size, 1);
+  torch::NoGradGuard no_grad;
+  const LossValues expected = ToValues(ComputeLoss(tune.config, start.network->forward(batch.input),
+                                                   batch.input, batch.targets));
+  model::ModelConfig base_loss_config = tune.config;
+  base_loss_config.no_class_weight = base_run.config.no_class_weight;
+  const LossValues with_base_weight = ToValues(ComputeLoss(
+      base_loss_config, start.network->forward(batch.input), batch.input, batch.targets));
+  const std::vector<std::string> rows = TrainRows(tuned.log_path);
+  ASSERT_EQ(rows.size(), 2u);
+  std::vector<std::string> fields;
+  std::istringstream row(rows[0]);
+  for (std::string f; std::getline(row, f, ',');) fields.push_back(f);
+  ASSERT_GE(fields.size(), 4u);
+  const double logged_total = std::stod(fields[3]);
+  EXPECT_NEAR(logged_total, expected.total, 1e-6 * std::max(1.0, std::fabs(expected.total)));
+  // The weight matters here, so the comparison above tells the two losses apart.
+  EXPECT_GT(std::fabs(with_base_weight.total - expected.total), 1e-4);
+
+  // The fine-tune's checkpoint holds its own loss settings and data position.
+  const InferenceModel end = LoadModelForInference(tuned.checkpoint_path);
+  EXPECT_EQ(end.config.no_class_weight, 0.4);
+  EXPECT_EQ(end.step, 2);
+
+  // A different network, or a fine-tune that also resumes, is refused before anything is made.
+  TrainOptions wider = tune;
+  wider.out_dir = root + "/wider";
+  wider.config.d_model *= 2;
+  ExpectRuntimeError([&] { Train(wider); }, {base.checkpoint_path, "d_model"});
+  EXPECT_FALSE(std::filesystem::exists(wider.out_dir));
+  TrainOptions both = tune;
+  both.resume = true;
+  EXPECT_THROW(Train(both), std::invalid_argument);
+}
+
 TEST_F(TrainerTest, CheckpointRoundTripRestoresWeightsOptimizerAndProgress) {
   const model::ModelConfig config = TinyConfig();
   const SampleSource source(Split::kTrain, TinyData());

@@ -307,6 +307,17 @@ Variant ParseVariant(const std::string& name) {
                               "' (known: matchinformer, sceneinformer)");
 }
 
+void CopyLossSettings(const ModelConfig& from, ModelConfig* to) {
+  to->trajectory_loss = from.trajectory_loss;
+  to->lambda_pos = from.lambda_pos;
+  to->lambda_class = from.lambda_class;
+  to->omega_class = from.omega_class;
+  to->omega_pos = from.omega_pos;
+  to->omega_traj = from.omega_traj;
+  to->no_class_weight = from.no_class_weight;
+  to->sceneinformer_class_weights = from.sceneinformer_class_weights;
+}
+
 void ValidateModelConfig(const ModelConfig& config) {
   if (const auto e = FindConfigError(config)) throw std::invalid_argument(e->message);
 }

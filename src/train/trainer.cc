@@ -354,6 +354,7 @@ std::string RunSettings(const model::ModelConfig& config, const TrainOptions& o)
   std::string text = model::ModelConfigToYaml(config);
   text += "stop_at_step: " + std::to_string(o.stop_at_step) + "\n";
   text += "resume: " + std::string(o.resume ? "true" : "false") + "\n";
+  text += "init_from: " + o.init_from + "\n";
   text += "validation_samples: " + std::to_string(o.validation_samples) + "\n";
   text += "validation_interval (option): " + std::to_string(o.validation_interval) + "\n";
   text += "checkpoint_interval (option): " + std::to_string(o.checkpoint_interval) + "\n";
@@ -516,6 +517,9 @@ TrainResult Train(const TrainOptions& options) {
   Require(options.stop_at_step >= 0, "stop_at_step must be >= 0");
   Require(options.validation_samples >= 0, "validation_samples must be >= 0");
   Require(!options.out_dir.empty(), "out_dir is empty");
+  Require(options.init_from.empty() || !options.resume,
+          "init_from " + options.init_from +
+              " and resume exclude each other (an interrupted fine-tune resumes alone)");
   ValidateDistributedOptions(options.distributed);
   const int world = options.distributed.world_size;
   const int rank = options.distributed.rank;
@@ -571,6 +575,18 @@ TrainResult Train(const TrainOptions& options) {
                                std::to_string(total) + " steps");
     }
   };
+  // A fine-tune loads the weights only: the stored network must be this run's, the loss and
+  // matching settings may differ. The data continues after the samples the source run took;
+  // the generator is this run's seed, not the stored one.
+  const auto init_from_bytes = [&](const std::string& bytes) {
+    model::ModelConfig expected = config;
+    CopyLossSettings(ReadCheckpointConfigFromBytes(bytes, options.init_from), &expected);
+    const TrainingProgress source =
+        LoadCheckpointFromBytes(bytes, options.init_from, expected, network, nullptr);
+    torch::manual_seed(config.train.seed);
+    progress.step = 0;
+    progress.next_sample = source.next_sample;
+  };
   const std::string exists_message = "train: " + result.checkpoint_path +
                                      " exists; pass --resume to continue that run or choose "
                                      "another --out";
@@ -587,12 +603,15 @@ TrainResult Train(const TrainOptions& options) {
       check_step();
     } else if (std::filesystem::exists(result.checkpoint_path)) {
       throw std::runtime_error(exists_message);
+    } else if (!options.init_from.empty()) {
+      init_from_bytes(ReadWholeFile(options.init_from));
     }
     std::filesystem::create_directories(options.out_dir);
   } else {
     // Rank 0 prepares the output directory and reads the checkpoint; every rank then starts
     // from the same bytes. The first byte says how: F fresh, R resume (the checkpoint
-    // follows), E rank 0 failed (its message follows).
+    // follows), I fine-tune (the init_from checkpoint follows), E rank 0 failed (its message
+    // follows).
     std::string start;
     std::exception_ptr failure;
     if (writer) {
@@ -604,6 +623,8 @@ TrainResult Train(const TrainOptions& options) {
           start = "R" + ReadWholeFile(result.checkpoint_path);
         } else if (std::filesystem::exists(result.checkpoint_path)) {
           throw std::runtime_error(exists_message);
+        } else if (!options.init_from.empty()) {
+          start = "I" + ReadWholeFile(options.init_from);
         } else {
           start = "F";
         }
@@ -627,6 +648,8 @@ TrainResult Train(const TrainOptions& options) {
       progress =
           LoadCheckpointFromBytes(bytes, result.checkpoint_path, config, network, &optimizer);
       check_step();
+    } else if (start[0] == 'I') {
+      init_from_bytes(start.substr(1));
     }
     // Every rank starts from rank 0's weights.
     std::vector<torch::Tensor> state = network->parameters();
@@ -646,7 +669,11 @@ TrainResult Train(const TrainOptions& options) {
   display.Line("training " + model::VariantName(config.variant) + " (" +
                std::to_string(model::CountParameters(*network)) + " parameters) for " +
                std::to_string(total) + " steps of " + batch_text + " into " + options.out_dir +
-               (options.resume ? ", resumed at step " + std::to_string(progress.step) : ""));
+               (options.resume ? ", resumed at step " + std::to_string(progress.step) : "") +
+               (options.init_from.empty()
+                    ? ""
+                    : ", from the weights of " + options.init_from + ", training samples from " +
+                          std::to_string(progress.next_sample)));
   if (group && !writer && options.progress) {
     std::fprintf(stderr, "rank %d of %d: joined %s:%d; rank 0 writes the log and checkpoints\n",
                  rank, world, options.distributed.master_addr.c_str(),

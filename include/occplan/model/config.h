@@ -135,6 +135,11 @@ struct ModelConfig {
 /// Throws std::invalid_argument naming the first field that breaks its rule and its value.
 void ValidateModelConfig(const ModelConfig& config);
 
+/// Copies the loss and matching settings (trajectory_loss, lambda_pos, lambda_class, the
+/// omegas, no_class_weight, sceneinformer_class_weights) of `from` into `to`: the settings a
+/// fine-tune may change while keeping the network (TrainOptions::init_from).
+void CopyLossSettings(const ModelConfig& from, ModelConfig* to);
+
 /// Parses YAML text (keys as the field names above; `train:` a nested mapping; `variant:`
 /// matchinformer | sceneinformer; width lists as sequences). Absent keys keep their defaults.
 /// Strict: an unknown or repeated key, a wrong type or an out-of-range value throws

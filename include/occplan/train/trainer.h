@@ -53,6 +53,14 @@ struct TrainOptions {
   /// Continue from out_dir/checkpoint.pt (its model, optimiser, step, data position and
   /// generator state); the configuration must match it but for train.steps.
   bool resume = false;
+  /// A fine-tune: start from the weights (parameters and buffers) of this checkpoint instead of
+  /// the seed's initial weights, with a fresh optimiser, this run's schedule from step 0, and
+  /// the training data continuing after the samples that checkpoint's run took (its
+  /// next_sample), so the fine-tune sees new scenes. The checkpoint's network settings must
+  /// equal `config`'s; its loss and matching settings (model::CopyLossSettings) and schedule
+  /// may differ. Empty = a fresh start. Excludes `resume` (a fine-tune that was interrupted is
+  /// continued with `resume` alone).
+  std::string init_from;
   /// Steps between progress lines on a non-TTY stderr (>= 1); a TTY gets one updating line.
   std::int64_t log_interval = 10;
   /// Steps between validation passes; 0 = config.train.validation_interval.
