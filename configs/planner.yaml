@@ -7,6 +7,9 @@ hypotheses:
   existence_threshold: 0.5
   mode_probability_floor: 0.05
   observed_constant_velocity_probability: 0.5
+  observed_max_acceleration_mps2: 8
+  drop_hidden_inside_observed: true
+  observed_vehicle_max_curvature_per_m: 0.25
   emergence_probability: 0
   min_heading_displacement_m: 0.5
   class_without_class_head: vehicle
@@ -37,7 +40,8 @@ planner:
   teardown_reserve_us_per_object: 0.3
   min_sampling_ms: 1
   forbid_weight_threshold: 0.3
-  agent_discs: 2
+  agent_cover_excess_m: 0.15
+  max_agent_discs: 8
   max_static_obstacle_width_m: 3
   static_cover_excess_m: 0.25
   max_static_obstacle_discs: 8

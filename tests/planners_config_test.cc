@@ -99,7 +99,7 @@ TEST(PlannerConfigTest, BadFilesGiveOneLineErrorsNamingTheFileLineAndKey) {
       {"planner:\n  sampler:\n    horizon: 4\n", "planner.yaml:3: planner.sampler: unknown key 'horizon'"},
       {"planner:\n  sampler:\n    step_s: 0\n", "planner.yaml:3: SamplerOptions.step_s"},
       {"planner:\n  sampler:\n    seed: -1\n", "planner.yaml:3: planner.sampler.seed: -1 is out of range"},
-      {"planner:\n  agent_discs: 2.5\n", "planner.yaml:2: planner.agent_discs: expected an integer"},
+      {"planner:\n  max_agent_discs: 2.5\n", "planner.yaml:2: planner.max_agent_discs: expected an integer"},
       {"planner:\n  sampler:\n    quiet_ompl: yes please\n", "expected true or false"},
       {"planner:\n  refiner: newton\n", "newton"},
       {"planner:\n  deadline_ms: 1\n  deadline_ms: 2\n", "planner.yaml:3: planner.deadline_ms: repeated key (first on line 2)"},

@@ -410,7 +410,7 @@ TEST(PlannerTest, BadOptionsThrowNamingTheField) {
   EXPECT_THAT([&] { PlanTrajectory(RoadScene(), EmptySet(), options); },
               ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("gradient-descent")));
   options = PlannerOptions{};
-  options.agent_discs = 0;
+  options.max_agent_discs = 0;
   EXPECT_THROW(ValidatePlannerOptions(options), std::invalid_argument);
   EXPECT_NO_THROW(ValidatePlannerOptions(PlannerOptions{}));
 }

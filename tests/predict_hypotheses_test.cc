@@ -630,6 +630,98 @@ TEST(HypothesesFromPredictionTest, ObservedAgentsKeepAConstantVelocityModeBeside
   EXPECT_THROW(ValidateHypothesisOptions(options), std::invalid_argument);
 }
 
+TEST(HypothesisRulesTest, ClipToReachKeepsModesWithinWhatTheAccelerationAllows) {
+  // An agent standing at the origin; a learned mode that is 1 m east from the first step on.
+  const std::vector<Vec2> standing(kHypothesisSteps, Vec2{0, 0});
+  PredictedMode jump;
+  jump.points.assign(kHypothesisSteps, Vec2{1, 0});
+  ClipToReach(standing, 8.0, &jump);
+  // Within ½·8·t² of the constant-velocity position: 0.04 m at 0.1 s, 0.64 m at 0.4 s, and
+  // the whole metre from 0.5 s (reach 1.0 m) on.
+  EXPECT_NEAR(jump.points[0].x, 0.04, 1e-12);
+  EXPECT_NEAR(jump.points[3].x, 0.64, 1e-12);
+  EXPECT_DOUBLE_EQ(jump.points[4].x, 1.0);
+  EXPECT_DOUBLE_EQ(jump.points[39].x, 1.0);
+  for (const Vec2& p : jump.points) EXPECT_DOUBLE_EQ(p.y, 0.0);
+  // Measured from where the observed velocity takes the agent, not from the start.
+  std::vector<Vec2> moving;
+  for (int k = 1; k <= kHypothesisSteps; ++k) moving.push_back({1.0 * k, 0.0});  // 10 m/s
+  PredictedMode along = Line(1.0, {0, 0}, {1, 0});
+  const PredictedMode before = along;
+  ClipToReach(moving, 8.0, &along);
+  EXPECT_EQ(along.points, before.points);
+  // No limit: unchanged.
+  PredictedMode free = Line(1.0, {0, 0}, {0, 5});
+  const PredictedMode unclipped = free;
+  ClipToReach(standing, std::numeric_limits<double>::infinity(), &free);
+  EXPECT_EQ(free.points, unclipped.points);
+}
+
+TEST(HypothesisRulesTest, BoundedCurvatureTurnsTheBoxGradually) {
+  // Facing north, moving east 0.6 m per step: at most 0.25 rad per metre, 0.15 per step.
+  std::vector<Vec2> east;
+  for (int k = 1; k <= 20; ++k) east.push_back({0.6 * k, 0.0});
+  const std::vector<double> bounded = HeadingsFromDisplacements({0, 0}, M_PI_2, east, 0.5, 0.25);
+  EXPECT_NEAR(bounded[0], M_PI_2 - 0.15, 1e-12);
+  EXPECT_NEAR(bounded[1], M_PI_2 - 0.30, 1e-12);
+  // It reaches the direction of motion and then holds it.
+  EXPECT_NEAR(bounded[19], 0.0, 1e-12);
+  // Unbounded, the box faces the motion at once.
+  EXPECT_DOUBLE_EQ(HeadingsFromDisplacements({0, 0}, M_PI_2, east, 0.5)[0], 0.0);
+}
+
+TEST(HypothesesFromPredictionTest, ObservedVehiclesModesAreKeptPhysicalAndHiddenTwinsDropped) {
+  const Scene scene = HiddenPedestrianScene();
+  const Observation obs = Observe(scene, Level(1.0), 3);
+  ASSERT_TRUE(std::count(obs.observed_agents.begin(), obs.observed_agents.end(), 1));
+  Prediction p = HandBuiltPrediction();
+  // The parked van (standing at (10, 0), heading 0): a mode that jumps 1 m north at 0.1 s
+  // and creeps on north, as the small models' low-probability modes of parked cars do.
+  AnchorPrediction van;
+  van.anchor = {10, 0};
+  van.track_index = 1;
+  van.occupancy = 1.0;
+  van.modes = {Line(1.0, {10, 1}, {0, 0.05})};
+  p.anchors.push_back(van);
+  // A hidden vehicle predicted inside the van's box: the van a second time.
+  AnchorPrediction twin = Grid({10.5, 0.3}, 0.95);
+  twin.class_given_occupied = std::array<double, 3>{0.9, 0.05, 0.05};
+  p.anchors.push_back(twin);
+  HypothesisOptions options;
+  options.observed_constant_velocity_probability = 0.0;
+  const HypothesisSet set = HypothesesFromPrediction(p, scene, obs, options);
+  ExpectWellFormed(set);
+  const Hypothesis* seen = FindTrack(set, 1);
+  ASSERT_NE(seen, nullptr);
+  ASSERT_EQ(seen->modes.size(), 1u);
+  const HypothesisMode& mode = seen->modes[0];
+  // Within ½·8·t² of where it stands (it stands still).
+  for (int k = 0; k < kHypothesisSteps; ++k) {
+    const double t = 0.1 * (k + 1);
+    EXPECT_LE(Distance(mode.positions[k], Vec2{10, 0}), 4.0 * t * t + 1e-9) << "step " << k;
+  }
+  EXPECT_NEAR(mode.positions[0].y, 0.04, 1e-12);
+  // Moving north, its box turns at most 0.25 rad per metre from heading 0.
+  const double moved = Distance(mode.positions[39], Vec2{10, 0});
+  EXPECT_LE(mode.headings[39], 0.25 * moved + 1e-9);
+  EXPECT_GT(mode.headings[39], 0.0);
+  // The twin is gone; with the rule off it is a hidden hypothesis.
+  EXPECT_EQ(set.HiddenCount(), 3);
+  options.drop_hidden_inside_observed = false;
+  EXPECT_EQ(HypothesesFromPrediction(p, scene, obs, options).HiddenCount(), 4);
+  // Without the limits (very large), the mode is the model's and the box faces north.
+  options.observed_max_acceleration_mps2 = 1e9;
+  options.observed_vehicle_max_curvature_per_m = 1e9;
+  const HypothesisSet raw = HypothesesFromPrediction(p, scene, obs, options);
+  EXPECT_EQ(FindTrack(raw, 1)->modes[0].positions[0], (Vec2{10, 1.05}));
+  EXPECT_DOUBLE_EQ(FindTrack(raw, 1)->modes[0].headings[0], M_PI_2);
+  options.observed_max_acceleration_mps2 = 0.0;
+  EXPECT_THROW(ValidateHypothesisOptions(options), std::invalid_argument);
+  options.observed_max_acceleration_mps2 = 8.0;
+  options.observed_vehicle_max_curvature_per_m = -1.0;
+  EXPECT_THROW(ValidateHypothesisOptions(options), std::invalid_argument);
+}
+
 TEST(HypothesesFromPredictionTest, ThresholdFloorAndClassDefaultAreOptions) {
   const Scene scene = HiddenPedestrianScene();
   const Observation obs = Observe(scene, Level(1.0), 3);
@@ -703,8 +795,10 @@ TEST_P(LearnedHypothesisTest, ObservedAgentsCertainAndHiddenOnesFromAnchorsAbove
   HypothesisPredictorOptions options;
   options.checkpoint = checkpoint;
   options.hypotheses.existence_threshold = grid_occupancy[grid_occupancy.size() / 2];
-  // The rules of HypothesesFromPrediction alone (AddEmergenceModes has its own test).
+  // The rules of HypothesesFromPrediction alone (AddEmergenceModes and the drop of hidden
+  // twins inside observed agents have their own tests).
   options.hypotheses.emergence_probability = 0.0;
+  options.hypotheses.drop_hidden_inside_observed = false;
   const int above =
       static_cast<int>(std::count_if(grid_occupancy.begin(), grid_occupancy.end(), [&](double q) {
         return q > options.hypotheses.existence_threshold;

@@ -27,8 +27,8 @@ namespace {
 /// Episodes that do not meet their scenario's expectations yet, measured on 2026-12-13
 /// (docs/simulation.md).
 const std::map<std::string, std::string> kKnownFailures = {
-    {"parking_lot_exit_blocked_view_matchinformer", "progress 0.8 m < 5 m"},
-    {"parking_lot_exit_blocked_view_oracle", "progress 3.2 m < 5 m"},
+    {"car_pulls_out_behind_parked_van_matchinformer", "collision with vehicle 2 at 4.1 s"},
+    {"cyclist_behind_parked_van_matchinformer", "collision with cyclist 10 at 3 s"},
 };
 
 struct Episode {

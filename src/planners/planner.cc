@@ -119,6 +119,16 @@ EgoState StartState(const Scene& scene, const VehicleLimits& limits) {
   return start;
 }
 
+int CoverDiscCount(const OrientedBox& box, double excess_m, int max_discs) {
+  const double w = std::min(box.length, box.width);
+  const double l = std::max(box.length, box.width);
+  // A piece of length p of a box of width w has a covering disc of radius √((p/2)² + (w/2)²);
+  // it reaches `excess_m` beyond the long sides when p = 2·√((w/2 + e)² − (w/2)²).
+  const double piece =
+      2.0 * std::sqrt((0.5 * w + excess_m) * (0.5 * w + excess_m) - 0.25 * w * w);
+  return std::clamp(static_cast<int>(std::ceil(l / piece - 1e-9)), 1, max_discs);
+}
+
 std::vector<RefinementObstacle> SelectRefinementObstacles(const collision::CollisionWorld& world,
                                                           const EgoTrajectory& warm_start,
                                                           const PlannerOptions& options) {
@@ -130,7 +140,7 @@ std::vector<RefinementObstacle> SelectRefinementObstacles(const collision::Colli
         state.position(), options.obstacle_selection_radius_m, state.t_s, state.t_s, 0.0);
     for (int index : near) {
       const collision::WorldObject& object = world.objects()[index];
-      int discs = options.agent_discs;
+      int discs = 1;
       std::string label;
       if (object.kind == collision::ObjectKind::kAgent) {
         // The slice stands for the nearest step of its centre time: only that step's state is
@@ -141,6 +151,8 @@ std::vector<RefinementObstacle> SelectRefinementObstacles(const collision::Colli
           continue;
         label = "hypothesis " + std::to_string(object.hypothesis_index) + " mode " +
                 std::to_string(object.mode_index);
+        discs = CoverDiscCount(object.footprint, options.agent_cover_excess_m,
+                               options.max_agent_discs);
       } else if (object.kind == collision::ObjectKind::kStaticObstacle) {
         // Its footprint box (a polygon's bounding box: a cover of it) cut along its long side
         // into pieces short enough that each piece's covering disc reaches at most
@@ -148,12 +160,9 @@ std::vector<RefinementObstacle> SelectRefinementObstacles(const collision::Colli
         // (buildings) would be covered by discs reaching far beyond their ends: left to the
         // sampler and the verification.
         const double w = std::min(object.footprint.length, object.footprint.width);
-        const double l = std::max(object.footprint.length, object.footprint.width);
         if (w > options.max_static_obstacle_width_m) continue;
-        const double e = options.static_cover_excess_m;
-        const double piece = 2.0 * std::sqrt((0.5 * w + e) * (0.5 * w + e) - 0.25 * w * w);
-        discs = std::clamp(static_cast<int>(std::ceil(l / piece - 1e-9)), 1,
-                           options.max_static_obstacle_discs);
+        discs = CoverDiscCount(object.footprint, options.static_cover_excess_m,
+                               options.max_static_obstacle_discs);
         label = "static obstacle " + std::to_string(object.map_feature_id);
       } else {
         continue;  // Road edges: the lateral cost and the verification keep the ego off them.
@@ -245,8 +254,12 @@ void ValidatePlannerOptions(const PlannerOptions& options) {
   if (!(options.forbid_weight_threshold > 0.0) || std::isnan(options.forbid_weight_threshold))
     throw std::invalid_argument(
         FieldError("forbid_weight_threshold", options.forbid_weight_threshold, "must be > 0"));
-  if (options.agent_discs < 1)
-    throw std::invalid_argument(FieldError("agent_discs", options.agent_discs, "must be >= 1"));
+  if (!(options.agent_cover_excess_m > 0.0) || !std::isfinite(options.agent_cover_excess_m))
+    throw std::invalid_argument(FieldError("agent_cover_excess_m", options.agent_cover_excess_m,
+                                           "must be > 0 and finite"));
+  if (options.max_agent_discs < 1)
+    throw std::invalid_argument(
+        FieldError("max_agent_discs", options.max_agent_discs, "must be >= 1"));
   if (!(options.max_static_obstacle_width_m >= 0.0) ||
       !std::isfinite(options.max_static_obstacle_width_m))
     throw std::invalid_argument(FieldError("max_static_obstacle_width_m",
@@ -519,20 +532,25 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
          "; the comfortable stop is not clear: emergency braking straight ahead"}};
     PlanResult fallback;
     bool clear = false;
+    std::string lane_emergency_stop_problem;  // what the last resort touches, for the reason
     for (const Stop& stop : stops) {
       fallback = FallbackPlan(start, reference_path, options, reason + stop.note,
                               stop.deceleration_mps2, stop.keep_lane);
-      if (world.size() == 0 ||
-          VerifyTrajectory(fallback.trajectory, world, limits, ego_now.length, ego_now.width,
-                           options.forbid_weight_threshold)
-              .empty()) {
+      const std::string problem =
+          world.size() == 0 ? std::string()
+                            : VerifyTrajectory(fallback.trajectory, world, limits, ego_now.length,
+                                               ego_now.width, options.forbid_weight_threshold);
+      if (problem.empty()) {
         clear = true;
         break;
       }
+      if (stop.keep_lane && stop.deceleration_mps2 == options.emergency_deceleration_mps2)
+        lane_emergency_stop_problem = problem;
     }
     if (!clear)
       fallback = FallbackPlan(start, reference_path, options,
-                              reason + "; no stop is clear: emergency braking in the lane",
+                              reason + "; no stop is clear (the emergency stop in the lane: " +
+                                  lane_emergency_stop_problem + "): emergency braking in the lane",
                               options.emergency_deceleration_mps2, true);
     fallback.load = result.load;
     fallback.sampler_status = result.sampler_status;

@@ -322,7 +322,8 @@ void Describe(PlannerOptions* o, Section* s) {
   s->Real("teardown_reserve_us_per_object", &o->teardown_reserve_us_per_object);
   s->Real("min_sampling_ms", &o->min_sampling_ms);
   s->Real("forbid_weight_threshold", &o->forbid_weight_threshold);
-  s->Integer("agent_discs", &o->agent_discs);
+  s->Real("agent_cover_excess_m", &o->agent_cover_excess_m);
+  s->Integer("max_agent_discs", &o->max_agent_discs);
   s->Real("max_static_obstacle_width_m", &o->max_static_obstacle_width_m);
   s->Real("static_cover_excess_m", &o->static_cover_excess_m);
   s->Integer("max_static_obstacle_discs", &o->max_static_obstacle_discs);
@@ -340,6 +341,9 @@ void Describe(HypothesisOptions* o, Section* s) {
   s->Real("existence_threshold", &o->existence_threshold);
   s->Real("mode_probability_floor", &o->mode_probability_floor);
   s->Real("observed_constant_velocity_probability", &o->observed_constant_velocity_probability);
+  s->Real("observed_max_acceleration_mps2", &o->observed_max_acceleration_mps2);
+  s->Flag("drop_hidden_inside_observed", &o->drop_hidden_inside_observed);
+  s->Real("observed_vehicle_max_curvature_per_m", &o->observed_vehicle_max_curvature_per_m);
   s->Real("emergence_probability", &o->emergence_probability);
   s->Real("min_heading_displacement_m", &o->min_heading_displacement_m);
   AgentType* type = &o->class_without_class_head;

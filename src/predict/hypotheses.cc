@@ -79,7 +79,7 @@ std::vector<HypothesisMode> ApplyFloor(std::vector<HypothesisMode> modes, double
 /// A PredictedMode as a HypothesisMode starting from (start, start_heading).
 HypothesisMode ModeFromPrediction(const PredictedMode& predicted, const Vec2& start,
                                   double start_heading, const HypothesisOptions& options,
-                                  const std::string& where) {
+                                  const std::string& where, double max_curvature_per_m) {
   if (static_cast<int>(predicted.points.size()) != kHypothesisSteps) {
     throw std::invalid_argument(where + " has " + std::to_string(predicted.points.size()) +
                                 " trajectory points, expected " + std::to_string(kHypothesisSteps));
@@ -88,18 +88,21 @@ HypothesisMode ModeFromPrediction(const PredictedMode& predicted, const Vec2& st
   mode.probability = predicted.probability;
   mode.positions = predicted.points;
   mode.headings = HeadingsFromDisplacements(start, start_heading, mode.positions,
-                                            options.min_heading_displacement_m);
+                                            options.min_heading_displacement_m,
+                                            max_curvature_per_m);
   return mode;
 }
 
-std::vector<HypothesisMode> ModesFromPrediction(const AnchorPrediction& anchor, const Vec2& start,
-                                                double start_heading,
-                                                const HypothesisOptions& options,
-                                                const std::string& where) {
+/// The modes of `anchor` from (start, start_heading); boxes turn at most max_curvature_per_m
+/// per metre moved (infinite: they face their motion).
+std::vector<HypothesisMode> ModesFromPrediction(
+    const AnchorPrediction& anchor, const Vec2& start, double start_heading,
+    const HypothesisOptions& options, const std::string& where,
+    double max_curvature_per_m = std::numeric_limits<double>::infinity()) {
   std::vector<HypothesisMode> modes;
   for (std::size_t m = 0; m < anchor.modes.size(); ++m) {
     modes.push_back(ModeFromPrediction(anchor.modes[m], start, start_heading, options,
-                                       where + " mode " + std::to_string(m)));
+                                       where + " mode " + std::to_string(m), max_curvature_per_m));
   }
   return ApplyFloor(std::move(modes), options.mode_probability_floor);
 }
@@ -126,6 +129,11 @@ void ValidateHypothesisOptions(const HypothesisOptions& o) {
                     o.observed_constant_velocity_probability < 1.0,
                 "observed_constant_velocity_probability", o.observed_constant_velocity_probability,
                 "must be in [0, 1)");
+  RequireOption(o.observed_max_acceleration_mps2 > 0.0, "observed_max_acceleration_mps2",
+                o.observed_max_acceleration_mps2, "must be > 0 and finite");
+  RequireOption(o.observed_vehicle_max_curvature_per_m > 0.0,
+                "observed_vehicle_max_curvature_per_m", o.observed_vehicle_max_curvature_per_m,
+                "must be > 0 and finite");
   RequireOption(o.emergence_probability >= 0.0 && o.emergence_probability < 1.0,
                 "emergence_probability", o.emergence_probability, "must be in [0, 1)");
   RequireOption(o.min_heading_displacement_m >= 0.0, "min_heading_displacement_m",
@@ -167,7 +175,8 @@ void DefaultBoxSize(const HypothesisOptions& options, AgentType type, double* le
 
 std::vector<double> HeadingsFromDisplacements(const Vec2& start, double start_heading,
                                               const std::vector<Vec2>& positions,
-                                              double min_displacement_m) {
+                                              double min_displacement_m,
+                                              double max_curvature_per_m) {
   std::vector<double> headings;
   headings.reserve(positions.size());
   // The heading turns only once the mode has moved min_displacement_m from where it last
@@ -177,8 +186,11 @@ std::vector<double> HeadingsFromDisplacements(const Vec2& start, double start_he
   double heading = WrapAngle(start_heading);
   for (const Vec2& p : positions) {
     const Vec2 moved = p - last_turn;
-    if (moved.Norm() >= min_displacement_m && moved.SquaredNorm() > 0.0) {
-      heading = std::atan2(moved.y, moved.x);
+    const double distance = moved.Norm();
+    if (distance >= min_displacement_m && moved.SquaredNorm() > 0.0) {
+      const double turn = WrapAngle(std::atan2(moved.y, moved.x) - heading);
+      const double most = max_curvature_per_m * distance;  // +inf when unbounded
+      heading = WrapAngle(heading + std::clamp(turn, -most, most));
       last_turn = p;
     }
     headings.push_back(heading);
@@ -280,6 +292,19 @@ Hypothesis ObservedConstantVelocityHypothesis(const Scene& scene, const Observat
   return h;
 }
 
+void ClipToReach(const std::vector<Vec2>& constant_velocity, double max_acceleration_mps2,
+                 PredictedMode* mode) {
+  if (!std::isfinite(max_acceleration_mps2)) return;
+  const std::size_t n = std::min(constant_velocity.size(), mode->points.size());
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = kHypothesisStepSeconds * static_cast<double>(k + 1);
+    const double reach = 0.5 * max_acceleration_mps2 * t * t;
+    const Vec2 away = mode->points[k] - constant_velocity[k];
+    const double distance = away.Norm();
+    if (distance > reach) mode->points[k] = constant_velocity[k] + away * (reach / distance);
+  }
+}
+
 HypothesisSet HypothesesFromPrediction(const Prediction& prediction, const Scene& scene,
                                        const Observation& observation,
                                        const HypothesisOptions& options) {
@@ -316,9 +341,13 @@ HypothesisSet HypothesesFromPrediction(const Prediction& prediction, const Scene
     Hypothesis h = ObservedConstantVelocityHypothesis(scene, observation, track, options);
     const int n = anchor_of_track[track];
     if (n >= 0 && !prediction.anchors[n].modes.empty()) {
+      AnchorPrediction reachable = prediction.anchors[n];
+      for (PredictedMode& mode : reachable.modes)
+        ClipToReach(h.modes.front().positions, options.observed_max_acceleration_mps2, &mode);
       std::vector<HypothesisMode> modes = ModesFromPrediction(
-          prediction.anchors[n], h.position, h.heading, options,
-          "prediction anchor " + std::to_string(n));
+          reachable, h.position, h.heading, options, "prediction anchor " + std::to_string(n),
+          h.type == AgentType::kVehicle ? options.observed_vehicle_max_curvature_per_m
+                                        : std::numeric_limits<double>::infinity());
       const double p = options.observed_constant_velocity_probability;
       if (p > 0.0) {
         // Beside the model's modes: the constant-velocity mode h already holds.
@@ -336,10 +365,21 @@ HypothesisSet HypothesesFromPrediction(const Prediction& prediction, const Scene
     set.hypotheses.push_back(std::move(h));
   }
 
+  // Where the observed agents stand now: a hidden agent cannot stand inside one of them.
+  std::vector<OrientedBox> observed_boxes;
+  if (options.drop_hidden_inside_observed) {
+    for (int track : observation.observed_agents)
+      observed_boxes.push_back(observation.observed_tracks[track].states.back().box());
+  }
+
   // Occupied grid anchors, most probable first.
   for (int n : prediction.Positives(options.existence_threshold)) {
     const AnchorPrediction& a = prediction.anchors[n];
     if (!a.is_grid) continue;
+    const Vec2 centre = a.has_pose ? a.position : a.anchor;
+    if (std::any_of(observed_boxes.begin(), observed_boxes.end(),
+                    [&](const OrientedBox& box) { return box.Contains(centre); }))
+      continue;
     const std::string where = "prediction anchor " + std::to_string(n);
     if (a.modes.empty()) throw std::invalid_argument(where + " has no trajectory modes");
     Hypothesis h;

@@ -64,8 +64,16 @@ struct PlannerOptions {
   /// clearance constraints in the refinement; lighter ones are risk / soft cost. (0, +inf).
   /// Overrides sampler.forbid_weight_threshold.
   double forbid_weight_threshold = 0.3;
-  /// Discs covering each agent box (along its length) in the refinement, >= 1.
-  int agent_discs = 2;
+  /// How far [m] the discs covering an agent box in the refinement may reach beyond its long
+  /// sides, > 0 and finite (CoverDiscCount, as static_cover_excess_m). 0.15: a 4.5 × 1.9 m car
+  /// gets 5 discs (reaching 0.10 m beyond its sides), a cyclist 3, a pedestrian 1. Two discs per
+  /// car (the earlier fixed count) reached 0.58 m beyond its sides and, with the ego's own
+  /// cover (0.27 m) and the 0.2 m margin, closed a parking space's 0.65 m gaps to the
+  /// refinement (parking-lot-exit-blocked-view, docs/simulation.md). More agent discs cost
+  /// evaluation time, not rows; more ego discs would cost rows.
+  double agent_cover_excess_m = 0.15;
+  /// Most discs covering one agent box, >= 1 (a bus or truck gets fewer, larger discs).
+  int max_agent_discs = 8;
   /// Static obstacles whose footprint box (a polygon's bounding box) is wider than this [m] on
   /// its short side are not refinement obstacles, >= 0: a disc cover of a building would reach
   /// metres beyond its ends. 3 m: parked vehicles, barriers and walls are in, buildings out
@@ -128,9 +136,14 @@ double CoLocatedModeProbability(const Hypothesis& hypothesis, int mode, int step
 collision::CollisionWorld BuildCollisionWorld(const Scene& scene, const HypothesisSet& set,
                                               const collision::CollisionWorldOptions& options);
 
+/// Discs, in [1, max_discs], that cover `box` along its long side so that they reach at most
+/// `excess_m` beyond its long sides.
+int CoverDiscCount(const OrientedBox& box, double excess_m, int max_discs);
+
 /// The refinement's obstacles for a warm start: at each step k >= 1, the discs covering every
-/// agent slice of that step (options.agent_discs per box) and every static obstacle no wider
-/// than options.max_static_obstacle_width_m (see static_cover_excess_m) whose shape comes
+/// agent slice of that step (CoverDiscCount discs per box, agent_cover_excess_m) and every
+/// static obstacle no wider than options.max_static_obstacle_width_m (see
+/// static_cover_excess_m) whose shape comes
 /// within options.obstacle_selection_radius_m of the warm start's state k. Hard when the
 /// object's weight is >= options.forbid_weight_threshold. Labels "hypothesis H mode M" and
 /// "static obstacle ID" (the map feature id). Road edges are not among them (see

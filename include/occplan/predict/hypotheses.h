@@ -8,6 +8,7 @@
 // scene's current step. This header needs no LibTorch.
 #pragma once
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -86,6 +87,29 @@ struct HypothesisOptions {
   /// as to do what the model says; at 0.5 the kinematic mode is forbidden at the planner's 0.3
   /// threshold. It is the none predictor's mode (ObservedVelocity), the same for both models.
   double observed_constant_velocity_probability = 0.5;
+  /// The largest acceleration [m/s²] an observed agent's predicted mode may imply, > 0 and
+  /// finite (ClipToReach). A point of a learned mode farther than ½·a·t² from where the
+  /// agent's observed velocity takes it at time t is moved onto that circle. 8 m/s²: above a
+  /// car's emergency braking. The small shipped models give parked cars low-probability modes
+  /// that jump a metre sideways in the first 0.1 s, which no car can; such a box beside the
+  /// ego blocks every plan, standing still included (docs/hypotheses.md).
+  double observed_max_acceleration_mps2 = 8.0;
+  /// Whether a grid anchor's hidden hypothesis whose centre (the predicted position, else the
+  /// anchor) lies inside an observed agent's current box is dropped. Such a hypothesis is that
+  /// agent predicted a second time, not an agent hidden behind it: two bodies do not stand in
+  /// one place, and the observed agent is already a hypothesis with its own box. The small
+  /// shipped models put hidden vehicles inside parked cars, at headings that swing their boxes
+  /// into the space beside them (docs/hypotheses.md). Grid anchors inside an observed box are
+  /// occluded ground to the ray-caster (the far side of a car is in its own shadow).
+  bool drop_hidden_inside_observed = true;
+  /// How sharply [1/m] the box of an observed vehicle may turn along one of its learned modes:
+  /// at most this many radians per metre moved, > 0 and finite (HeadingsFromDisplacements).
+  /// 0.25: a car's tightest turn is about 4-6 m in radius. The vehicle's heading is seen, and a
+  /// box that faced each learned step's direction would spin: the shipped models give parked
+  /// cars modes that creep 0.6 m sideways, which turned their boxes by 100 degrees into the
+  /// space beside them. Hidden hypotheses, whose heading is itself a guess, and other agent
+  /// types turn freely.
+  double observed_vehicle_max_curvature_per_m = 0.25;
   /// Probability of the emergence mode that the learned predictors give each hidden hypothesis,
   /// in [0, 1) (0: none; AddEmergenceModes). A learned model predicts where a hidden agent is
   /// and how it usually moves, not the rare move that makes occlusions dangerous: stepping out
@@ -123,10 +147,20 @@ void DefaultBoxSize(const HypothesisOptions& options, AgentType type, double* le
 /// Headings along a trajectory: the heading starts at `start_heading` at `start` and turns to
 /// the direction from the last turning point to point k once point k is at least
 /// `min_displacement_m` from it (point k then becomes the turning point); otherwise step k keeps
-/// step k-1's heading. Radians in (-pi, pi].
-std::vector<double> HeadingsFromDisplacements(const Vec2& start, double start_heading,
-                                              const std::vector<Vec2>& positions,
-                                              double min_displacement_m);
+/// step k-1's heading. Each turn is at most max_curvature_per_m times the distance moved since
+/// the last turn (a box that cannot spin in place); infinite: the heading faces the motion.
+/// Radians in (-pi, pi].
+std::vector<double> HeadingsFromDisplacements(
+    const Vec2& start, double start_heading, const std::vector<Vec2>& positions,
+    double min_displacement_m,
+    double max_curvature_per_m = std::numeric_limits<double>::infinity());
+
+/// Moves every point k of `mode` that lies farther than ½·a·t_k² (t_k = (k + 1) ·
+/// kHypothesisStepSeconds) from `constant_velocity[k]` onto that circle: an agent whose velocity
+/// was observed cannot be farther from its constant-velocity position with an acceleration of at
+/// most `max_acceleration_mps2` in any direction. An infinite limit leaves the mode as it is.
+void ClipToReach(const std::vector<Vec2>& constant_velocity, double max_acceleration_mps2,
+                 PredictedMode* mode);
 
 /// One mode (probability 1) moving from `position` at constant `velocity` [m/s] for
 /// kHypothesisSteps steps of kHypothesisStepSeconds; headings by HeadingsFromDisplacements.
@@ -156,7 +190,8 @@ void CheckObservationOfScene(const Scene& scene, const Observation& observation)
 ///     from its current observed state, and the modes of its observed-agent anchor when the
 ///     prediction has one, scaled by 1 − observed_constant_velocity_probability beside a
 ///     constant-velocity mode of that probability (else the constant-velocity mode alone);
-///   - every grid anchor with occupancy > existence_threshold as a hidden hypothesis, most
+///   - every grid anchor with occupancy > existence_threshold as a hidden hypothesis (but those
+///     centred inside an observed agent's box, with drop_hidden_inside_observed), most
 ///     probable first: existence = occupancy, class = argmax of class_given_occupied (ties to
 ///     vehicle, then pedestrian) or class_without_class_head, box = the class default, pose = the
 ///     predicted position and heading when the model has a pose head, else the anchor and the
