@@ -530,9 +530,11 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
          "; the comfortable stop is not clear: emergency braking"},
         {options.emergency_deceleration_mps2, false,
          "; the comfortable stop is not clear: emergency braking straight ahead"}};
+    const Stop& last_resort = stops[2];  // the emergency stop in the lane
     PlanResult fallback;
+    PlanResult last_resort_plan;
+    std::string last_resort_problem;
     bool clear = false;
-    std::string lane_emergency_stop_problem;  // what the last resort touches, for the reason
     for (const Stop& stop : stops) {
       fallback = FallbackPlan(start, reference_path, options, reason + stop.note,
                               stop.deceleration_mps2, stop.keep_lane);
@@ -544,14 +546,16 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
         clear = true;
         break;
       }
-      if (stop.keep_lane && stop.deceleration_mps2 == options.emergency_deceleration_mps2)
-        lane_emergency_stop_problem = problem;
+      if (&stop == &last_resort) {
+        last_resort_plan = fallback;
+        last_resort_problem = problem;
+      }
     }
-    if (!clear)
-      fallback = FallbackPlan(start, reference_path, options,
-                              reason + "; no stop is clear (the emergency stop in the lane: " +
-                                  lane_emergency_stop_problem + "): emergency braking in the lane",
-                              options.emergency_deceleration_mps2, true);
+    if (!clear) {
+      fallback = std::move(last_resort_plan);
+      fallback.reason = reason + "; no stop is clear (the emergency stop in the lane: " +
+                        last_resort_problem + "): emergency braking in the lane";
+    }
     fallback.load = result.load;
     fallback.sampler_status = result.sampler_status;
     fallback.ompl_status = result.ompl_status;

@@ -294,7 +294,6 @@ Hypothesis ObservedConstantVelocityHypothesis(const Scene& scene, const Observat
 
 void ClipToReach(const std::vector<Vec2>& constant_velocity, double max_acceleration_mps2,
                  PredictedMode* mode) {
-  if (!std::isfinite(max_acceleration_mps2)) return;
   const std::size_t n = std::min(constant_velocity.size(), mode->points.size());
   for (std::size_t k = 0; k < n; ++k) {
     const double t = kHypothesisStepSeconds * static_cast<double>(k + 1);
@@ -396,11 +395,10 @@ HypothesisSet HypothesesFromPrediction(const Prediction& prediction, const Scene
       h.type = options.class_without_class_head;
     }
     DefaultBoxSize(options, h.type, &h.length_m, &h.width_m);
+    h.position = centre;
     if (a.has_pose) {
-      h.position = a.position;
       h.heading = WrapAngle(a.heading);
     } else {
-      h.position = a.anchor;
       // The direction of the most likely mode's first real move (modes are most likely first
       // in a Prediction; pick the maximum anyway in case a hand-built one is not sorted).
       const auto likeliest = std::max_element(a.modes.begin(), a.modes.end(),

@@ -158,7 +158,8 @@ std::vector<double> HeadingsFromDisplacements(
 /// Moves every point k of `mode` that lies farther than ½·a·t_k² (t_k = (k + 1) ·
 /// kHypothesisStepSeconds) from `constant_velocity[k]` onto that circle: an agent whose velocity
 /// was observed cannot be farther from its constant-velocity position with an acceleration of at
-/// most `max_acceleration_mps2` in any direction. An infinite limit leaves the mode as it is.
+/// most `max_acceleration_mps2` in any direction. An infinite limit leaves the mode as it is
+/// (the reach is then infinite).
 void ClipToReach(const std::vector<Vec2>& constant_velocity, double max_acceleration_mps2,
                  PredictedMode* mode);
 
