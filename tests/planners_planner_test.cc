@@ -185,6 +185,25 @@ TEST(PlannerTest, FreeRoadProgressesAboutSpeedTimesHorizon) {
   }
 }
 
+TEST(PlannerTest, ReferencePathBeginsAtTheEgosPlaceOnAUTurnRoute) {
+  // A parking aisle's route, out along y = 0 and back along y = 3.6. The ego drove along the
+  // way out and has drifted 2 m left by x = 10: its place is x = 10 on the way out, not the
+  // nearer point on the way back (which would leave it a path ending 10 m on).
+  SceneData d = testing::MakeSceneData({});
+  for (int k = 0; k <= d.current_index; ++k)
+    d.tracks[0].states[k] = testing::MakeState(1.0 * k, 0.2 * k, 0.0, 4.5, 1.9, kSpeed, 0.0);
+  PlanningGoal goal;
+  goal.position = {0, 3.6};
+  goal.route = {{0, 0}, {100, 0}, {100, 3.6}, {0, 3.6}};
+  d.goal = goal;
+  const std::vector<Vec2> path = PlanningReferencePath(Scene(std::move(d)));
+  ASSERT_GE(path.size(), 2u);
+  EXPECT_NEAR(path[0].x, 10.0, 1e-9);
+  EXPECT_NEAR(path[0].y, 0.0, 1e-9);
+  EXPECT_NEAR(path[1].x, 100.0, 1e-9);
+  EXPECT_NEAR(path[1].y, 0.0, 1e-9);
+}
+
 TEST(PlannerTest, StopsBeforeAStaticObstacleAcrossTheRoad) {
   // A wall across the whole road from x = 20 m to 22 m.
   const Scene scene = RoadScene({{{20, -5}, {22, -5}, {22, 5}, {20, 5}}});

@@ -123,6 +123,24 @@ TEST(SamplerTest, FreeStraightRoadProgressesNearTheReferenceSpeed) {
   EXPECT_EQ(rerolled.states.back().y_m, result.trajectory.states.back().y_m);
 }
 
+TEST(SamplerTest, AStartBesideAUTurnsWayBackDrivesOnAlongItsOwnLeg) {
+  // A parking aisle's route: out along y = 0 to x = 110, across, back along y = 3.6. The ego
+  // has drifted 2 m left, nearer the way back (1.6 m) than its own lane: progress is along the
+  // way out, so the plan drives on in +x; credited with the way back's arc length, it would
+  // turn about or stop (every metre in +x would count as lost progress).
+  const std::vector<Vec2> hairpin = {{-10.0, 0.0}, {110.0, 0.0}, {110.0, 3.6}, {-10.0, 3.6}};
+  const CollisionWorld world(std::vector<WorldObject>{});
+  const SamplerOptions options = BudgetOptions();
+  EgoState start = Start();
+  start.y_m = 2.0;
+  const SamplerResult result = SampleTrajectory(start, hairpin, world, options);
+  EXPECT_EQ(result.status, SamplerStatus::kExactSolution) << SamplerStatusName(result.status);
+  EXPECT_GE(result.progress_m, 0.8 * kSpeed * options.horizon_s);
+  EXPECT_GE(result.trajectory.states.back().x_m, 0.8 * kSpeed * options.horizon_s);
+  // Progress is the gain along the way out: the last state's x less the start's.
+  EXPECT_NEAR(result.progress_m, result.trajectory.states.back().x_m, 0.5);
+}
+
 TEST(SamplerTest, StaticObstacleAcrossTheRoadIsNeverEntered) {
   // A 1 m deep wall across the whole road, its near face 21.5 m ahead of the ego's centre.
   const CollisionWorld world(Join(

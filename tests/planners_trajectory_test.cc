@@ -111,5 +111,36 @@ TEST(TrajectoryTest, BadInputIsRefusedByName) {
   }
 }
 
+/// A U-turn: out along y = 0 to x = 100, across, and back along y = 3.6 (a parking aisle).
+const std::vector<Vec2> kHairpin = {{0, 0}, {100, 0}, {100, 3.6}, {0, 3.6}};
+
+TEST(TrajectoryTest, RouteArcsFollowTheLegTheEgoDrivesOn) {
+  // 2 m left of the way out, driving on along it at 8 m/s: nearer the way back all along.
+  EgoState start = Start(8.0);
+  start.x_m = 10.0;
+  start.y_m = 2.0;
+  const EgoTrajectory straight = RolloutTrajectory(start, std::vector<EgoControl>(30), 0.1, VehicleLimits{});
+  const ArcLengthPath route(kHairpin);
+  const std::vector<double> arcs = RouteArcsOfStates(route, straight.states);
+  ASSERT_EQ(arcs.size(), straight.states.size());
+  for (std::size_t k = 0; k < arcs.size(); ++k)
+    EXPECT_NEAR(arcs[k], straight.states[k].x_m, 1e-9) << "state " << k;
+  EXPECT_TRUE(RouteArcsOfStates(ArcLengthPath(), straight.states).empty());
+  // The start is looked for on the first kReferenceStartWindowM only.
+  EXPECT_NEAR(RouteArcAtStart(route, {10.0, 2.0}), 10.0, 1e-9);
+  EXPECT_NEAR(NextRouteArc(route, 10.0, {10.0, 2.0}, {11.0, 2.0}), 11.0, 1e-9);
+}
+
+TEST(TrajectoryTest, PurePursuitAtAFollowedArcSteersAlongItsOwnLeg) {
+  const ArcLengthPath route(kHairpin);
+  EgoState state = Start(5.0);
+  state.x_m = 10.0;
+  state.y_m = 2.0;
+  // At its own arc length the target lies ahead on the way out: steer right, towards y = 0.
+  EXPECT_LT(PurePursuitSteering(state, route, 10.0, VehicleLimits{}), 0.0);
+  // The nearest projection is on the way back, whose target lies behind: it steers left, about.
+  EXPECT_GT(PurePursuitSteering(state, route, VehicleLimits{}), 0.1);
+}
+
 }  // namespace
 }  // namespace occplan::planners

@@ -192,6 +192,62 @@ TEST(GeometryTest, ArcLengthPathInterpolatesAndProjects) {
   EXPECT_NEAR(lateral, -1.0, 1e-12);  // right of +y
 }
 
+/// A U-turn: out along y = 0 to x = 100, across, and back along y = 3.6 (a parking aisle's two
+/// lanes). Arc length 100 at the turn, 103.6 where the way back begins.
+const std::vector<Vec2> kHairpin = {{0, 0}, {100, 0}, {100, 3.6}, {0, 3.6}};
+
+TEST(GeometryTest, ProjectWithinKeepsToTheWindowWhereALaterLegIsNearer) {
+  const ArcLengthPath path(kHairpin);
+  double s = 0, lateral = 0;
+  // 2 m left of the way out is 1.6 m from the way back: the nearest point overall is there.
+  path.Project({10, 2}, &s, &lateral);
+  EXPECT_NEAR(s, 193.6, 1e-9);
+  path.ProjectWithin({10, 2}, 0.0, 20.0, &s, &lateral);
+  EXPECT_NEAR(s, 10.0, 1e-9);
+  EXPECT_NEAR(lateral, 2.0, 1e-9);
+  // A window that ends inside a segment clips it; one outside the path gives its nearer end.
+  path.ProjectWithin({10, 2}, 0.0, 4.0, &s, &lateral);
+  EXPECT_NEAR(s, 4.0, 1e-9);
+  path.ProjectWithin({10, 2}, 500.0, 600.0, &s, &lateral);
+  EXPECT_NEAR(s, path.length(), 1e-9);
+  path.ProjectWithin({10, 2}, -50.0, -10.0, &s, &lateral);
+  EXPECT_NEAR(s, 0.0, 1e-9);
+  // An unbounded window is Project, bit for bit.
+  for (const Vec2 p : {Vec2{10, 2}, Vec2{-3, 1}, Vec2{104, 1.5}, Vec2{50, 3.7}}) {
+    double s1 = 0, l1 = 0, s2 = 0, l2 = 0;
+    path.Project(p, &s1, &l1);
+    path.ProjectWithin(p, -1e300, 1e300, &s2, &l2);
+    EXPECT_EQ(s1, s2);
+    EXPECT_EQ(l1, l2);
+  }
+}
+
+TEST(GeometryTest, FollowArcStaysOnTheLegItFollows) {
+  const ArcLengthPath path(kHairpin);
+  // Drifting left along the way out, 0.5 m steps, to 2 m off it at x = 20.
+  std::vector<Vec2> drift;
+  for (int k = 0; k <= 40; ++k) drift.push_back({0.5 * k, 0.1 * k > 2.0 ? 2.0 : 0.1 * k});
+  EXPECT_NEAR(path.FollowArc(drift, 0.0, path.length(), kRouteFollowSlackM), 20.0, 1e-9);
+  double s = 0, lateral = 0;
+  path.Project(drift.back(), &s, &lateral);
+  EXPECT_NEAR(s, 183.6, 1e-9);  // what the nearest point says
+  // Round the turn and back: the arc goes on past the turn.
+  const std::vector<Vec2> round = {{96, 0}, {99, 0.5}, {100, 1.8}, {99, 3.1}, {96, 3.6}, {90, 3.6}};
+  EXPECT_NEAR(path.FollowArc(round, 90.0, 100.0, kRouteFollowSlackM), 113.6, 1e-9);
+  EXPECT_EQ(path.FollowArc({}, 0.0, 1.0, 2.0), 0.0);
+}
+
+TEST(SceneTest, EgoArcOnRouteFollowsTheEgosPast) {
+  // The ego drove along the way out and drifted 2 m left, to x = 10 at the current step.
+  SceneData d = testing::MakeSceneData({});
+  for (int k = 0; k <= d.current_index; ++k)
+    d.tracks[0].states[k] = testing::MakeState(1.0 * k, 0.2 * k, 0.0);
+  const Scene scene(std::move(d));
+  const ArcLengthPath route(kHairpin);
+  EXPECT_NEAR(EgoArcOnRoute(scene, route), 10.0, 1e-9);
+  EXPECT_EQ(EgoArcOnRoute(scene, ArcLengthPath()), 0.0);
+}
+
 TEST(AtomicFileTest, WritesReplacesAndFailsCleanly) {
   namespace fs = std::filesystem;
   const std::string dir = testing::TempDir();

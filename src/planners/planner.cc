@@ -88,12 +88,8 @@ std::string VerifyTrajectory(const EgoTrajectory& trajectory,
 
 
 double ProgressAlong(const std::vector<Vec2>& path, const EgoTrajectory& trajectory) {
-  const ArcLengthPath arc(path);
-  if (arc.empty() || trajectory.states.empty()) return 0.0;
-  double s0 = 0.0, s1 = 0.0, lateral = 0.0;
-  arc.Project(trajectory.states.front().position(), &s0, &lateral);
-  arc.Project(trajectory.states.back().position(), &s1, &lateral);
-  return s1 - s0;
+  const std::vector<double> arcs = RouteArcsOfStates(ArcLengthPath(path), trajectory.states);
+  return arcs.empty() ? 0.0 : arcs.back() - arcs.front();
 }
 
 void CountHypotheses(const Scene& scene, const HypothesisSet& set, PlanLoad* load) {
@@ -435,14 +431,16 @@ EgoTrajectory LaneKeepingBrakingTrajectory(const EgoState& start, const std::vec
   if (path.empty()) return straight;
   std::vector<EgoControl> controls;
   EgoState state = straight.states.front();
+  double arc = RouteArcAtStart(path, state.position());
   for (int k = 0; k < steps; ++k) {
-    const double wanted = PurePursuitSteering(state, path, limits);
+    const double wanted = PurePursuitSteering(state, path, arc, limits);
     const EgoControl control{
         std::max(-deceleration_mps2, limits.min_acceleration_mps2),
         std::clamp((wanted - state.steering_rad) / step_s, -limits.max_steering_rate_radps,
                    limits.max_steering_rate_radps)};
     const EgoTrajectory one = RolloutTrajectory(state, {control}, step_s, limits);
     controls.push_back(one.controls.front());
+    arc = NextRouteArc(path, arc, state.position(), one.states.back().position());
     state = one.states.back();
   }
   return RolloutTrajectory(start, controls, step_s, limits);
@@ -463,8 +461,7 @@ std::vector<Vec2> PlanningReferencePath(const Scene& scene) {
   if (scene.goal()) {
     const ArcLengthPath route(scene.goal()->route);
     if (!route.empty()) {
-      double s0 = 0.0, lateral = 0.0;
-      route.Project(now.position(), &s0, &lateral);
+      const double s0 = EgoArcOnRoute(scene, route);
       std::vector<Vec2> path{route.PointAt(s0)};
       double s = 0.0;
       for (std::size_t i = 1; i < route.points().size(); ++i) {

@@ -510,26 +510,19 @@ RefinementNlp::RefinementNlp(const RefinementProblem& problem, const RefinementO
   for (int k = 1; k <= num_steps_ && options.speed_weight > 0.0; ++k)
     cost_terms_.push_back(make(TermKind::kSpeedCost, {state(k, kSpeed)},
                                {options.speed_weight, problem.reference_speed_mps}));
-  std::vector<Vec2> path;
-  for (const Vec2& point : problem.reference_path)
-    if (path.empty() || point != path.back()) path.push_back(point);
-  if (path.size() >= 2 && options.lateral_offset_weight > 0.0) {
+  const ArcLengthPath path(problem.reference_path);
+  if (!path.empty() && options.lateral_offset_weight > 0.0) {
+    // Each step's lateral offset from the path's tangent line at the warm start's place on it,
+    // followed step by step (a later leg passing nearer is not that place).
+    const std::vector<double> arcs = RouteArcsOfStates(path, warm_start_rollout_.states);
     for (int k = 1; k <= num_steps_; ++k) {
-      const Vec2 position = warm_start_rollout_.states[k].position();
-      std::size_t nearest = 0;
-      double nearest_distance = INFINITY;
-      for (std::size_t i = 0; i + 1 < path.size(); ++i) {
-        const double distance = PointSegmentDistance(position, path[i], path[i + 1]);
-        if (distance < nearest_distance) {
-          nearest_distance = distance;
-          nearest = i;
-        }
-      }
-      const Vec2 tangent =
-          (path[nearest + 1] - path[nearest]) * (1.0 / Distance(path[nearest + 1], path[nearest]));
+      const Vec2 point = path.PointAt(arcs[k]);
+      // At a vertex, the tangent of the segment that ends there (the nearest segment's, ties
+      // to the earlier one).
+      const double heading = path.HeadingAt(std::max(0.0, arcs[k] - 1e-9));
       cost_terms_.push_back(make(TermKind::kLateralCost, {state(k, kX), state(k, kY)},
-                                 {options.lateral_offset_weight, path[nearest].x, path[nearest].y,
-                                  -tangent.y, tangent.x}));
+                                 {options.lateral_offset_weight, point.x, point.y,
+                                  -std::sin(heading), std::cos(heading)}));
     }
   }
   for (int k = 0; k < num_steps_; ++k) {

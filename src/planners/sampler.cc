@@ -57,7 +57,8 @@ enum Coordinate : unsigned int {
   kEffort = 7,    ///< Accumulated control effort from the start [s] (bookkeeping).
   kFlag = 8,      ///< Validity flag (a StateFlag) written by the propagator (bookkeeping).
   kSerial = 9,    ///< Insertion order in the tree (tie-breaker of the metric; 0 off the tree).
-  kDimension = 10,
+  kArc = 10,      ///< Arc length on the route, followed along the branch [m] (bookkeeping).
+  kDimension = 11,
 };
 
 /// Why a state is invalid, as the propagator found it.
@@ -123,11 +124,10 @@ struct Problem {
 
   Problem(const SamplerOptions& o, const collision::CollisionWorld& w) : options(o), world(w) {}
 
-  double Progress(double x, double y) const {
-    double s = 0.0, lateral = 0.0;
-    route.Project({x, y}, &s, &lateral);
-    return s - start_arc_m;
-  }
+  /// Arc-length gain of a tree state over the start [m], from the arc length its branch
+  /// followed (NextRouteArc step by step), so that a state beside a later leg of the route (a
+  /// U-turn's way back) is not credited with that leg's arc length.
+  double Progress(const double* q) const { return q[kArc] - start_arc_m; }
 
   /// Effort of one applied control over one step [s].
   double StepEffort(const EgoControl& u) const {
@@ -176,7 +176,7 @@ struct Problem {
   /// at least goal_progress_m, and able to stop when require_stoppable.
   bool IsSolution(const double* q) const {
     if (q[kTime] < end_time_s - 0.5 * options.step_s) return false;
-    if (options.goal_progress_m > 0.0 && Progress(q[kX], q[kY]) < options.goal_progress_m)
+    if (options.goal_progress_m > 0.0 && Progress(q) < options.goal_progress_m)
       return false;
     return !options.require_stoppable || StopsSafely(ToEgoState(q));
   }
@@ -249,6 +249,7 @@ class RouteBandSampler : public ob::StateSampler {
     q[kSteering] = rng_.uniformReal(-o.limits.max_steering_rad, o.limits.max_steering_rad);
     q[kTime] = rng_.uniformReal(p.start.t_s, p.end_time_s);
     ClearBookkeeping(q);
+    q[kArc] = s;
   }
 
   /// Uniform in a box of half side `distance` (per coordinate, the metric's units) around near.
@@ -283,6 +284,7 @@ class RouteBandSampler : public ob::StateSampler {
     q[kTime] = std::clamp(c[kTime] + offset(problem_->time_weight), problem_->start.t_s,
                           problem_->end_time_s);
     ClearBookkeeping(q);
+    q[kArc] = c[kArc];
   }
 
   const Problem* problem_;
@@ -302,13 +304,14 @@ class BicyclePropagator : public oc::StatePropagator {
     const double* in = Values(state);
     const double* u = control->as<oc::RealVectorControlSpace::ControlType>()->values;
     EgoState s = ToEgoState(in);
-    double risk = in[kRisk], effort = in[kEffort];
+    double risk = in[kRisk], effort = in[kEffort], arc = in[kArc];
     int flag = static_cast<int>(in[kFlag]);
     const double serial = in[kSerial];
     const std::vector<EgoControl> wanted{{u[0], u[1]}};
     const int steps = std::max(1, static_cast<int>(std::lround(duration / step)));
     for (int k = 0; k < steps; ++k) {
       const EgoTrajectory one = RolloutTrajectory(s, wanted, step, p.options.limits);
+      arc = NextRouteArc(p.route, arc, s.position(), one.states.back().position());
       s = one.states.back();
       effort += p.StepEffort(one.controls.front());
       if (flag == kFree) flag = p.Evaluate(s, &risk);
@@ -319,6 +322,7 @@ class BicyclePropagator : public oc::StatePropagator {
     out[kEffort] = effort;
     out[kFlag] = flag;
     out[kSerial] = serial;
+    out[kArc] = arc;
   }
 
   bool canPropagateBackward() const override { return false; }
@@ -388,7 +392,7 @@ class ProgressControlSampler : public oc::DirectedControlSampler {
     state.y_m = q[kY];
     state.heading_rad = q[kHeading];
     state.speed_mps = speed;
-    const double steering = PurePursuitSteering(state, p.route, l);
+    const double steering = PurePursuitSteering(state, p.route, q[kArc], l);
     double steering_rate = (steering - q[kSteering]) / std::max(hold_s, 0.3);
     double acceleration = (o.reference_speed_mps - speed) / std::max(hold_s, 1.0);
     acceleration +=
@@ -421,7 +425,7 @@ class HorizonGoal : public ob::Goal {
     const double time_left = std::max(0.0, p.end_time_s - q[kTime]);
     double missing = 0.0;
     if (p.options.goal_progress_m > 0.0)
-      missing = std::max(0.0, p.options.goal_progress_m - p.Progress(q[kX], q[kY]));
+      missing = std::max(0.0, p.options.goal_progress_m - p.Progress(q));
     if (distance) *distance = p.time_weight * time_left + missing;
     return p.IsSolution(q);
   }
@@ -605,7 +609,7 @@ SamplerResult SampleTrajectory(const EgoState& start, const std::vector<Vec2>& r
         "points, got " +
         std::to_string(reference_path.size()) + " point(s)");
   problem.start = RolloutTrajectory(start, {}, o.step_s, l).states.front();
-  problem.start_arc_m = problem.Progress(problem.start.x_m, problem.start.y_m);
+  problem.start_arc_m = RouteArcAtStart(problem.route, problem.start.position());
   problem.total_steps = static_cast<int>(std::lround(o.horizon_s / o.step_s));
   problem.end_time_s = problem.start.t_s + problem.total_steps * o.step_s;
   problem.acceleration_scale = std::max(-l.min_acceleration_mps2, l.max_acceleration_mps2);
@@ -634,12 +638,12 @@ SamplerResult SampleTrajectory(const EgoState& start, const std::vector<Vec2>& r
     if (status == SamplerStatus::kApproximateSolution && !valid)
       status = Clock::now() >= deadline ? SamplerStatus::kTimeout : SamplerStatus::kNoSolution;
     result.status = status;
-    const EgoState& last = result.trajectory.states.back();
-    result.progress_m = problem.Progress(last.x_m, last.y_m);
+    result.progress_m =
+        RouteArcsOfStates(problem.route, result.trajectory.states).back() - problem.start_arc_m;
     result.risk = risk;
     result.effort = effort;
     result.objective = problem.Objective(result.progress_m, risk, effort);
-    result.stoppable = valid && problem.StopsSafely(last);
+    result.stoppable = valid && problem.StopsSafely(result.trajectory.states.back());
     result.validity_checks = problem.validity_checks;
     result.world_queries = problem.world_queries;
     result.sampling_ms = std::chrono::duration<double, std::milli>(Clock::now() - entry).count();
@@ -679,6 +683,8 @@ SamplerResult SampleTrajectory(const EgoState& start, const std::vector<Vec2>& r
     bounds.setHigh(kFlag, kBeyondHorizon);
     bounds.setLow(kSerial, 0.0);
     bounds.setHigh(kSerial, std::numeric_limits<double>::max());
+    bounds.setLow(kArc, std::numeric_limits<double>::lowest());
+    bounds.setHigh(kArc, std::numeric_limits<double>::max());
     space->setBounds(bounds);
   }
   // Distinct, reproducible streams for the three generators.
@@ -717,6 +723,7 @@ SamplerResult SampleTrajectory(const EgoState& start, const std::vector<Vec2>& r
     q[kEffort] = 0.0;
     q[kFlag] = kFree;
     q[kSerial] = 0.0;
+    q[kArc] = problem.start_arc_m;
     pdef->addStartState(root);
     si->freeState(root);
   }
@@ -755,7 +762,7 @@ SamplerResult SampleTrajectory(const EgoState& start, const std::vector<Vec2>& r
       BrokenInvariant("an exact solve left no control path");
     const double* end = Values(control_path->getStates().back());
     const double objective =
-        problem.Objective(problem.Progress(end[kX], end[kY]), end[kRisk], end[kEffort]);
+        problem.Objective(problem.Progress(end), end[kRisk], end[kEffort]);
     if (objective > best_solution_objective + o.stall_improvement_m) {
       stalled = 0;
     } else {
@@ -790,7 +797,7 @@ SamplerResult SampleTrajectory(const EgoState& start, const std::vector<Vec2>& r
   for (std::size_t i = 0; i < tree.size(); ++i) {
     const double* q = tree[i].state;
     const double objective =
-        problem.Objective(problem.Progress(q[kX], q[kY]), q[kRisk], q[kEffort]);
+        problem.Objective(problem.Progress(q), q[kRisk], q[kEffort]);
     const int index = static_cast<int>(i);
     if (q[kTime] >= problem.end_time_s - 0.5 * o.step_s) {
       if (objective > best_horizon_objective)

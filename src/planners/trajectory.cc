@@ -130,11 +130,42 @@ double EgoTrajectory::PathLength() const {
 double PurePursuitSteering(const EgoState& state, const ArcLengthPath& route,
                            const VehicleLimits& limits) {
   if (route.empty()) return 0.0;
+  double s = 0.0, lateral = 0.0;
+  route.Project(state.position(), &s, &lateral);
+  return PurePursuitSteering(state, route, s, limits);
+}
+
+double RouteArcAtStart(const ArcLengthPath& route, const Vec2& start) {
+  double s = 0.0, lateral = 0.0;
+  route.ProjectWithin(start, 0.0, kReferenceStartWindowM, &s, &lateral);
+  return s;
+}
+
+double NextRouteArc(const ArcLengthPath& route, double arc_m, const Vec2& from, const Vec2& to) {
+  double s = 0.0, lateral = 0.0;
+  route.ProjectWithin(to, arc_m - kRouteFollowSlackM, arc_m + Distance(from, to) + kRouteFollowSlackM,
+                      &s, &lateral);
+  return s;
+}
+
+std::vector<double> RouteArcsOfStates(const ArcLengthPath& route,
+                                      const std::vector<EgoState>& states) {
+  std::vector<double> arcs;
+  if (route.empty() || states.empty()) return arcs;
+  arcs.reserve(states.size());
+  arcs.push_back(RouteArcAtStart(route, states.front().position()));
+  for (std::size_t k = 1; k < states.size(); ++k)
+    arcs.push_back(
+        NextRouteArc(route, arcs.back(), states[k - 1].position(), states[k].position()));
+  return arcs;
+}
+
+double PurePursuitSteering(const EgoState& state, const ArcLengthPath& route, double arc_m,
+                           const VehicleLimits& limits) {
+  if (route.empty()) return 0.0;
   const Vec2 position{state.x_m, state.y_m};
   const double speed = state.speed_mps;
-  double s = 0.0, lateral = 0.0;
-  route.Project(position, &s, &lateral);
-  const Vec2 target = route.PointAt(s + std::max(4.0, 1.2 * speed));
+  const Vec2 target = route.PointAt(arc_m + std::max(4.0, 1.2 * speed));
   const double lookahead = std::max(1e-3, Distance(target, position));
   const double alpha =
       WrapAngle(std::atan2(target.y - position.y, target.x - position.x) - state.heading_rad);

@@ -180,9 +180,7 @@ class WorstCasePredictor : public HypothesisPredictor {
     std::vector<char> anchor_near_lane(anchors.size());
     for (std::size_t i = 0; i < anchors.size(); ++i) anchor_near_lane[i] = near_lane(anchors[i]);
 
-    const Vec2 ego = scene.ego().states[scene.current_index()].position();
-    double ego_s = 0.0, ego_lateral = 0.0;
-    route.Project(ego, &ego_s, &ego_lateral);
+    const double ego_s = EgoArcOnRoute(scene, route);
 
     const AgentType classes[3] = {AgentType::kPedestrian, AgentType::kCyclist, AgentType::kVehicle};
     const double speeds[3] = {options_.pedestrian_speed_mps, options_.cyclist_speed_mps,
@@ -412,8 +410,7 @@ void AddEmergenceModes(const Scene& scene, const HypothesisPredictorOptions& opt
   const ArcLengthPath path(EgoReferencePath(scene, top_speed * horizon_s + 50.0));
   if (path.empty()) return;
   const AgentState& ego = scene.ego().states[scene.current_index()];
-  double ego_s = 0.0, ego_lateral = 0.0;
-  path.Project(ego.position(), &ego_s, &ego_lateral);
+  const double ego_s = EgoArcOnRoute(scene, path);
   // Where an agent can still enter the path ahead of the ego: beyond its front bumper.
   const double ahead_s = ego_s + 0.5 * ego.length;
   // 30°: the least angle between a vehicle's or cyclist's heading and the path that counts as

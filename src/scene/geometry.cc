@@ -130,17 +130,33 @@ double ArcLengthPath::HeadingAt(double s) const {
 }
 
 void ArcLengthPath::Project(const Vec2& p, double* s_out, double* lateral_out) const {
+  const double inf = std::numeric_limits<double>::infinity();
+  ProjectWithin(p, -inf, inf, s_out, lateral_out);
+}
+
+void ArcLengthPath::ProjectWithin(const Vec2& p, double s_min, double s_max, double* s_out,
+                                  double* lateral_out) const {
   double best = std::numeric_limits<double>::infinity(), best_s = 0.0, best_lat = 0.0;
-  for (std::size_t i = 0; i + 1 < points_.size(); ++i) {
-    const Vec2 a = points_[i], ab = points_[i + 1] - a;
-    const double len2 = ab.SquaredNorm();
-    const double t = std::clamp((p - a).Dot(ab) / len2, 0.0, 1.0);
-    const Vec2 q = a + ab * t;
-    const double d = Distance(p, q);
-    if (d < best) {
-      best = d;
-      best_s = s_[i] + t * std::sqrt(len2);
-      best_lat = ab.Cross(p - a) >= 0.0 ? d : -d;
+  if (points_.size() >= 2) {
+    // A window outside the path shrinks to its nearer end.
+    const double lo = std::min(std::max(s_min, 0.0), length());
+    const double hi = std::max(std::min(s_max, length()), lo);
+    for (std::size_t i = 0; i + 1 < points_.size(); ++i) {
+      if (s_[i + 1] < lo || s_[i] > hi) continue;
+      const Vec2 a = points_[i], ab = points_[i + 1] - a;
+      const double len2 = ab.SquaredNorm();
+      const double len = std::sqrt(len2);
+      // Whole segments inside the window keep t in exactly [0, 1].
+      const double t_lo = lo <= s_[i] ? 0.0 : (lo - s_[i]) / len;
+      const double t_hi = hi >= s_[i + 1] ? 1.0 : (hi - s_[i]) / len;
+      const double t = std::clamp((p - a).Dot(ab) / len2, t_lo, std::max(t_lo, t_hi));
+      const Vec2 q = a + ab * t;
+      const double d = Distance(p, q);
+      if (d < best) {
+        best = d;
+        best_s = s_[i] + t * len;
+        best_lat = ab.Cross(p - a) >= 0.0 ? d : -d;
+      }
     }
   }
   if (points_.size() == 1) {
@@ -149,6 +165,18 @@ void ArcLengthPath::Project(const Vec2& p, double* s_out, double* lateral_out) c
   }
   if (s_out) *s_out = best_s;
   if (lateral_out) *lateral_out = best_lat;
+}
+
+double ArcLengthPath::FollowArc(const std::vector<Vec2>& positions, double first_min_s,
+                                double first_max_s, double slack_m) const {
+  if (positions.empty()) return 0.0;
+  double s = 0.0, lateral = 0.0;
+  ProjectWithin(positions.front(), first_min_s, first_max_s, &s, &lateral);
+  for (std::size_t i = 1; i < positions.size(); ++i) {
+    const double moved = Distance(positions[i - 1], positions[i]);
+    ProjectWithin(positions[i], s - slack_m, s + moved + slack_m, &s, &lateral);
+  }
+  return s;
 }
 
 }  // namespace occplan

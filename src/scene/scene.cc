@@ -108,6 +108,14 @@ std::vector<double> UniformTimestamps(int num_steps, double step_s) {
   return t;
 }
 
+double EgoArcOnRoute(const Scene& scene, const ArcLengthPath& route) {
+  if (route.empty()) return 0.0;
+  std::vector<Vec2> past;
+  for (int k = 0; k <= scene.current_index(); ++k)
+    if (scene.ego().states[k].valid) past.push_back(scene.ego().states[k].position());
+  return route.FollowArc(past, 0.0, route.length(), kRouteFollowSlackM);
+}
+
 void Scene::Validate(const SceneData& d) {
   const std::string scene = "scene '" + d.scenario_id + "'";
   const int num_steps = static_cast<int>(d.timestamps_s.size());

@@ -173,8 +173,6 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
   result.min_distance_m = kInfinity;
   const std::vector<Vec2> reference_path = planners::PlanningReferencePath(scene);
   const ArcLengthPath route(reference_path);
-  double start_arc = 0.0, lateral = 0.0;
-  route.Project(state.position(), &start_arc, &lateral);
   std::vector<std::uint8_t> hidden(scene.tracks().size(), 0);  // At the last re-plan.
 
   // Checks the ego's box at `step` against every true agent valid then.
@@ -258,9 +256,9 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
   const std::vector<EgoState>& states = result.trajectory.states;
   const std::vector<EgoControl>& applied = result.trajectory.controls;
   result.duration_s = states.back().t_s;
-  double end_arc = 0.0;
-  route.Project(states.back().position(), &end_arc, &lateral);
-  result.progress_m = end_arc - start_arc;
+  // Followed state by state: the end's nearest point on the route can lie on a later leg.
+  const std::vector<double> arcs = planners::RouteArcsOfStates(route, states);
+  result.progress_m = arcs.empty() ? 0.0 : arcs.back() - arcs.front();
   double length = 0.0;
   for (std::size_t k = 1; k < states.size(); ++k)
     length += Distance(states[k - 1].position(), states[k].position());

@@ -170,7 +170,8 @@ EgoTrajectory BrakingTrajectory(const EgoState& start, const VehicleLimits& limi
 
 /// A stop that keeps to `route`: `steps` controls of `step_s` [s], acceleration
 /// −deceleration_mps2 and the steering rate (within its bound) toward PurePursuitSteering at
-/// each step, rolled out with RolloutTrajectory. A stop begun at an angle to the lane ends in
+/// each step (the arc length followed from the start, NextRouteArc), rolled out with
+/// RolloutTrajectory. A stop begun at an angle to the lane ends in
 /// the lane instead of running on along the heading. BrakingTrajectory for an empty route.
 EgoTrajectory LaneKeepingBrakingTrajectory(const EgoState& start, const std::vector<Vec2>& route,
                                            const VehicleLimits& limits, double deceleration_mps2,
@@ -226,7 +227,8 @@ struct PlanResult {
   double cost = 0.0;
   /// "refinement", "sampler" or "fallback": which stage `cost` comes from.
   std::string cost_source = "fallback";
-  /// Arc-length progress along the reference path of the returned trajectory [m].
+  /// Arc-length progress along the reference path of the returned trajectory [m], its states
+  /// followed one by one (RouteArcsOfStates).
   double progress_m = 0.0;
   /// The load figures.
   PlanLoad load;
@@ -234,7 +236,8 @@ struct PlanResult {
 
 /// Plans the ego's trajectory for the scene's current step against `set`. Start state: the
 /// ego's current state (speed |(vx, vy)|, steering 0, clamped to the limits); reference path:
-/// the goal's route from the ego's projection on it onward when the goal has a route, else a
+/// the goal's route from the ego's place on it onward (followed along the ego's valid past, so
+/// that a later leg passing nearer is not taken for it) when the goal has a route, else a
 /// 200 m ray along the ego's heading; reference speed: the goal's desired_speed_mps (8 m/s
 /// without a goal), clamped to the limits. Throws std::invalid_argument only for invalid
 /// options; every other failure, exceptions of any stage included, is a kFallback result.

@@ -92,6 +92,24 @@ std::vector<std::string> CheckTrajectory(const EgoTrajectory& trajectory,
 /// by the lateral-acceleration bound at the state's speed. 0 for an empty route.
 double PurePursuitSteering(const EgoState& state, const ArcLengthPath& route,
                            const VehicleLimits& limits);
+/// The same toward the point beyond `arc_m` [m], the state's arc length on the route as the
+/// caller followed it (RouteArcAtStart, NextRouteArc), in place of its nearest projection.
+double PurePursuitSteering(const EgoState& state, const ArcLengthPath& route, double arc_m,
+                           const VehicleLimits& limits);
+
+/// How far along a reference path the ego's start is looked for [m]: a planning reference path
+/// begins at the ego's place on its route (PlanningReferencePath), so the start is projected
+/// onto its first 20 m only, never onto a later leg that passes nearer (a U-turn's way back).
+inline constexpr double kReferenceStartWindowM = 20.0;
+
+/// Arc length [m] of a start position on a reference path (within kReferenceStartWindowM).
+double RouteArcAtStart(const ArcLengthPath& route, const Vec2& start);
+/// Arc length [m] after moving from `from` to `to`, when it was `arc_m` at `from`.
+double NextRouteArc(const ArcLengthPath& route, double arc_m, const Vec2& from, const Vec2& to);
+/// Arc lengths [m] of a trajectory's states on a reference path, followed state by state from
+/// the start (RouteArcAtStart, then NextRouteArc). Empty for an empty route or trajectory.
+std::vector<double> RouteArcsOfStates(const ArcLengthPath& route,
+                                      const std::vector<EgoState>& states);
 
 /// The ego's box [m] at a state, for an ego of the given length and width.
 OrientedBox EgoBox(const EgoState& state, double length_m, double width_m);

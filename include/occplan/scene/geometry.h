@@ -60,6 +60,12 @@ double PointPolylineDistance(const Vec2& p, const std::vector<Vec2>& polyline);
 /// Total length of a polyline [m].
 double PolylineLength(const std::vector<Vec2>& polyline);
 
+/// Slack [m] of the window in which an arc length followed along a path moves from one position
+/// to the next (ArcLengthPath::FollowArc): behind by at most this, ahead by the distance moved
+/// plus this. Larger than a step's overshoot on a tight curve, smaller than the arc between the
+/// legs of a U-turn.
+inline constexpr double kRouteFollowSlackM = 2.0;
+
 /// A polyline with cumulative arc length, for interpolation by distance travelled.
 class ArcLengthPath {
  public:
@@ -76,6 +82,16 @@ class ArcLengthPath {
   double HeadingAt(double s) const;
   /// Arc length of the point on the path nearest to p, and the signed lateral offset (left +).
   void Project(const Vec2& p, double* s, double* lateral) const;
+  /// As Project, but only over the part of the path with arc length in [s_min, s_max] (clipped
+  /// to [0, length]; a window wholly outside it gives its nearer end). A path that passes near
+  /// itself, such as the two legs of a U-turn 3.6 m apart, has points far along it that are
+  /// nearer than the ego's own place on it: a window around a known arc length keeps to that place.
+  void ProjectWithin(const Vec2& p, double s_min, double s_max, double* s, double* lateral) const;
+  /// Arc length reached by following `positions` in order: the first projected within
+  /// [first_min_s, first_max_s], each next one within slack_m behind the previous arc length and
+  /// its distance from the previous position plus slack_m ahead. 0 for no positions.
+  double FollowArc(const std::vector<Vec2>& positions, double first_min_s, double first_max_s,
+                   double slack_m) const;
 
  private:
   std::size_t SegmentAt(double s) const;

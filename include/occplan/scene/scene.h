@@ -167,6 +167,12 @@ class Scene {
   std::shared_ptr<const SceneData> data_;
 };
 
+/// Arc length [m] of the ego's current place on `route`, followed along its valid states from
+/// the first step to the current one (ArcLengthPath::FollowArc, kRouteFollowSlackM): a route
+/// whose later leg passes nearer than the ego's own lane (a parking aisle's way back, 3.6 m
+/// away) is not taken for its place. 0 for an empty route.
+double EgoArcOnRoute(const Scene& scene, const ArcLengthPath& route);
+
 /// WOMD's layout: 91 steps at 0.1 s, current index 10 (1.1 s of history, 8 s of future).
 inline constexpr int kWomdNumSteps = 91;
 inline constexpr int kWomdCurrentIndex = 10;
