@@ -141,8 +141,11 @@ void ArcLengthPath::ProjectWithin(const Vec2& p, double s_min, double s_max, dou
     // A window outside the path shrinks to its nearer end.
     const double lo = std::min(std::max(s_min, 0.0), length());
     const double hi = std::max(std::min(s_max, length()), lo);
-    for (std::size_t i = 0; i + 1 < points_.size(); ++i) {
-      if (s_[i + 1] < lo || s_[i] > hi) continue;
+    // The window's segments only: from the first that reaches lo (s_ increases) to the last
+    // that starts by hi. The sampler asks this at every propagation step.
+    const std::size_t first = static_cast<std::size_t>(
+        std::lower_bound(s_.begin(), s_.end(), lo) - s_.begin());
+    for (std::size_t i = first == 0 ? 0 : first - 1; i + 1 < points_.size() && s_[i] <= hi; ++i) {
       const Vec2 a = points_[i], ab = points_[i + 1] - a;
       const double len2 = ab.SquaredNorm();
       const double len = std::sqrt(len2);
