@@ -34,6 +34,7 @@ struct CompareFlags {
   std::vector<std::string> scenarios;
   int generated = 0;
   std::uint64_t seed = 0;
+  std::string layout = "random";  ///< Layout of the generated scenes, or "random".
   std::string predictors = "none,worst-case,sceneinformer,matchinformer,oracle";
   std::string models_dir = "models";
   double occlusion_level = 1.0;
@@ -207,11 +208,22 @@ int RunCompare(const CompareFlags& flags, const std::string& settings,
     options.shard = {shard.index, shard.count};
   }
 
+  GeneratorOptions generator;
+  if (flags.layout != "random") {
+    try {
+      generator.layout = ParseLayoutKind(flags.layout);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(fmt::format("--layout: {}, or random", e.what()));
+    }
+  }
   std::vector<sim::ComparisonScene> scenes = LoadScenarioScenes(flags.scenarios);
   for (int i = 0; i < flags.generated; ++i) {
     const std::uint64_t seed = flags.seed + static_cast<std::uint64_t>(i);
-    scenes.push_back({"gen-" + std::to_string(seed),
-                      GenerateScene(GeneratorOptions{}, seed), std::nullopt});
+    // A fixed layout makes other scenes than the random one of the same seed: name it too.
+    const std::string name = flags.layout == "random"
+                                 ? "gen-" + std::to_string(seed)
+                                 : "gen-" + flags.layout + "-" + std::to_string(seed);
+    scenes.push_back({name, GenerateScene(generator, seed), std::nullopt});
   }
 
   const bool tty = isatty(fileno(stderr)) != 0;
@@ -265,6 +277,10 @@ CLI::App* AddCompareCommand(CLI::App& app, std::function<int()>* handler) {
   cmd->add_option("--seed", flags->seed, "Seed of the first generated scene (then +1 each)")
       ->capture_default_str()
       ->check(kNonNegative);
+  cmd->add_option("--layout", flags->layout,
+                  "Layout of the generated scenes: straight, t-junction, intersection, "
+                  "parking-lot or random (each seed draws one)")
+      ->capture_default_str();
   cmd->add_option("--predictors", flags->predictors, "Comma-separated predictor names")
       ->capture_default_str();
   cmd->add_option("--models", flags->models_dir,
@@ -289,6 +305,7 @@ CLI::App* AddCompareCommand(CLI::App& app, std::function<int()>* handler) {
     for (const std::string& s : flags->scenarios) settings += " --scenarios " + s;
     if (flags->generated > 0)
       settings += fmt::format(" --generated {} --seed {}", flags->generated, flags->seed);
+    if (flags->generated > 0 && flags->layout != "random") settings += " --layout " + flags->layout;
     settings += " --predictors " + flags->predictors;
     if (flags->models_dir != "models") settings += " --models " + flags->models_dir;
     settings += fmt::format(" --occlusion-level {}", flags->occlusion_level);

@@ -746,6 +746,8 @@ const std::vector<Row>& Rows() {
     r.push_back({"FlagCompareOcclusionLevelNan",
                  compare({"--generated", "1", "--occlusion-level", "nan"}),
                  {"--occlusion-level", "nan"}, {"cmp"}});
+    r.push_back({"FlagCompareLayoutUnknown", compare({"--generated", "1", "--layout", "maze"}),
+                 {"--layout", "maze"}, {"cmp"}});
     const auto train = [](Args flags) {
       Args a = {"train", "--config", Config("matchinformer-small"), "--out", "@/run"};
       a.insert(a.end(), flags.begin(), flags.end());

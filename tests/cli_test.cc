@@ -115,6 +115,32 @@ TEST(CliTest, RunChecksItsClosedLoopFlagsBeforeWritingAnything) {
   EXPECT_FALSE(fs::exists(dir));
 }
 
+TEST(CliTest, CompareGeneratesScenesOfOneLayout) {
+  const std::string dir = testing::TempDir() + "/cmp-layout";
+  const auto r = RunCli({"compare", "--generated", "2", "--seed", "5", "--layout", "parking-lot",
+                         "--predictors", "none", "--duration", "0.4", "--out", dir});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(testing::ReadFile(dir + "/compare.json"));
+  ASSERT_EQ(j["episodes"].size(), 2u);
+  EXPECT_EQ(j["episodes"][0]["scenario"], "gen-parking-lot-5");
+  EXPECT_EQ(j["episodes"][1]["scenario"], "gen-parking-lot-6");
+  // The episode is the one `simulate` drives on generated:parking-lot:6 (generated:random:6 is a
+  // straight street, so the same figures say the layout was forced).
+  const auto sim = RunCli({"simulate", "generated:parking-lot:6", "--predictor", "none",
+                           "--duration", "0.4", "--out", dir + "/episode.json"});
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  const auto episode = nlohmann::json::parse(testing::ReadFile(dir + "/episode.json"));
+  EXPECT_EQ(episode["scenario_id"], "gen-parking-lot-6");
+  EXPECT_DOUBLE_EQ(j["episodes"][1]["progress_m"].get<double>(),
+                   episode["progress_m"].get<double>());
+  EXPECT_DOUBLE_EQ(j["episodes"][1]["min_distance_m"].get<double>(),
+                   episode["min_distance_m"].get<double>());
+  ExpectOneLineError(RunCli({"compare", "--generated", "1", "--layout", "roundabout",
+                             "--predictors", "none", "--out", dir + "-bad"}),
+                     "--layout: unknown layout kind 'roundabout'");
+  EXPECT_FALSE(fs::exists(dir + "-bad"));
+}
+
 TEST(CliTest, BadInputsGiveOneLineErrors) {
   const std::string dir = testing::TempDir();
   ExpectOneLineError(RunCli({"scene", "info", dir + "/missing.yaml"}), "missing.yaml: no such file");

@@ -237,6 +237,22 @@ TEST(GeometryTest, FollowArcStaysOnTheLegItFollows) {
   EXPECT_EQ(path.FollowArc({}, 0.0, 1.0, 2.0), 0.0);
 }
 
+TEST(GeometryTest, FollowStepMovesAtMostTheDistanceMovedPlusTheSlack) {
+  const ArcLengthPath path(kHairpin);
+  // 2 m left of the way out at x = 10, from arc 9: the way back is nearer but out of reach.
+  EXPECT_NEAR(path.FollowStep(9.0, {10, 2}, 1.0, kRouteFollowSlackM), 10.0, 1e-9);
+  // A position far ahead of what was moved is held at the window's front edge.
+  EXPECT_NEAR(path.FollowStep(9.0, {50, 0}, 1.0, 2.0), 12.0, 1e-9);
+  // Behind by more than the slack: held at the window's back edge.
+  EXPECT_NEAR(path.FollowStep(9.0, {2, 0}, 1.0, 2.0), 7.0, 1e-9);
+  // FollowArc is FollowStep applied in turn.
+  const std::vector<Vec2> steps = {{1, 0}, {2, 0.5}, {3, 1.5}, {4, 2.5}};
+  double s = path.FollowArc({steps[0]}, 0.0, 5.0, 2.0);
+  for (std::size_t i = 1; i < steps.size(); ++i)
+    s = path.FollowStep(s, steps[i], Distance(steps[i - 1], steps[i]), 2.0);
+  EXPECT_EQ(s, path.FollowArc(steps, 0.0, 5.0, 2.0));
+}
+
 TEST(SceneTest, EgoArcOnRouteFollowsTheEgosPast) {
   // The ego drove along the way out and drifted 2 m left, to x = 10 at the current step.
   SceneData d = testing::MakeSceneData({});

@@ -142,10 +142,7 @@ double RouteArcAtStart(const ArcLengthPath& route, const Vec2& start) {
 }
 
 double NextRouteArc(const ArcLengthPath& route, double arc_m, const Vec2& from, const Vec2& to) {
-  double s = 0.0, lateral = 0.0;
-  route.ProjectWithin(to, arc_m - kRouteFollowSlackM, arc_m + Distance(from, to) + kRouteFollowSlackM,
-                      &s, &lateral);
-  return s;
+  return route.FollowStep(arc_m, to, Distance(from, to), kRouteFollowSlackM);
 }
 
 std::vector<double> RouteArcsOfStates(const ArcLengthPath& route,

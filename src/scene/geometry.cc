@@ -170,15 +170,20 @@ void ArcLengthPath::ProjectWithin(const Vec2& p, double s_min, double s_max, dou
   if (lateral_out) *lateral_out = best_lat;
 }
 
+double ArcLengthPath::FollowStep(double arc_m, const Vec2& p, double moved_m,
+                                 double slack_m) const {
+  double s = 0.0;
+  ProjectWithin(p, arc_m - slack_m, arc_m + moved_m + slack_m, &s, nullptr);
+  return s;
+}
+
 double ArcLengthPath::FollowArc(const std::vector<Vec2>& positions, double first_min_s,
                                 double first_max_s, double slack_m) const {
   if (positions.empty()) return 0.0;
-  double s = 0.0, lateral = 0.0;
-  ProjectWithin(positions.front(), first_min_s, first_max_s, &s, &lateral);
-  for (std::size_t i = 1; i < positions.size(); ++i) {
-    const double moved = Distance(positions[i - 1], positions[i]);
-    ProjectWithin(positions[i], s - slack_m, s + moved + slack_m, &s, &lateral);
-  }
+  double s = 0.0;
+  ProjectWithin(positions.front(), first_min_s, first_max_s, &s, nullptr);
+  for (std::size_t i = 1; i < positions.size(); ++i)
+    s = FollowStep(s, positions[i], Distance(positions[i - 1], positions[i]), slack_m);
   return s;
 }
 

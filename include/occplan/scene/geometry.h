@@ -87,9 +87,12 @@ class ArcLengthPath {
   /// itself, such as the two legs of a U-turn 3.6 m apart, has points far along it that are
   /// nearer than the ego's own place on it: a window around a known arc length keeps to that place.
   void ProjectWithin(const Vec2& p, double s_min, double s_max, double* s, double* lateral) const;
+  /// One step of following: the arc length of p projected within slack_m behind arc_m and
+  /// moved_m + slack_m ahead of it, where moved_m is how far the position moved since arc_m.
+  double FollowStep(double arc_m, const Vec2& p, double moved_m, double slack_m) const;
   /// Arc length reached by following `positions` in order: the first projected within
-  /// [first_min_s, first_max_s], each next one within slack_m behind the previous arc length and
-  /// its distance from the previous position plus slack_m ahead. 0 for no positions.
+  /// [first_min_s, first_max_s], each next one by FollowStep from the previous. 0 for no
+  /// positions.
   double FollowArc(const std::vector<Vec2>& positions, double first_min_s, double first_max_s,
                    double slack_m) const;
 
