@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -323,6 +324,11 @@ void RefuseEarlyExit() {
 
 int main(int argc, char** argv) {
   std::atexit(RefuseEarlyExit);
+  // A write to a closed socket or pipe fails with EPIPE instead of killing the process: a
+  // training peer that dies mid-collective becomes the one-line error of docs/distributed.md
+  // (c10d and Gloo write to their sockets without MSG_NOSIGNAL in places; Python, their usual
+  // host, ignores SIGPIPE too), and `occplan compare ... | head` still writes its results.
+  std::signal(SIGPIPE, SIG_IGN);
   struct Finished {
     ~Finished() { main_finished.store(true); }
   } finished;

@@ -3,6 +3,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
+#include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -139,6 +143,17 @@ TEST(CliTest, CompareGeneratesScenesOfOneLayout) {
                              "--predictors", "none", "--out", dir + "-bad"}),
                      "--layout: unknown layout kind 'roundabout'");
   EXPECT_FALSE(fs::exists(dir + "-bad"));
+}
+
+TEST(CliTest, AClosedOutputPipeDoesNotKillTheProcess) {
+  // The reader closes its end at once; occplan, still starting, then writes its help into a pipe
+  // nobody reads. With SIGPIPE at its default the shell would see 128 + 13.
+  const std::string cmd = "bash -c '" + std::string(OCCPLAN_CLI) +
+                          " --help | { exec 0<&-; sleep 1; }; exit ${PIPESTATUS[0]}'";
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_NE(WEXITSTATUS(status), 128 + SIGPIPE);
+  EXPECT_EQ(WEXITSTATUS(status), 0);
 }
 
 TEST(CliTest, BadInputsGiveOneLineErrors) {
