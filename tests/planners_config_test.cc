@@ -69,6 +69,19 @@ TEST(PlannerConfigTest, ReadsNestedSectionsAndLeavesTheRestAtDefaults) {
   EXPECT_DOUBLE_EQ(config.hypotheses.vehicle_length_m, HypothesisOptions{}.vehicle_length_m);
 }
 
+TEST(PlannerConfigTest, ASpeedLimitBelowTheDefaultCruiseSpeedLoads) {
+  // The cycle sets the reference speed (the goal's 8 m/s clamped to the limits); the file does
+  // not, so a 5 m/s limit must not be refused for the default reference speed.
+  const PlannerConfig config = ParsePlannerConfigYaml(
+      "planner:\n  sampler:\n    limits:\n      max_speed_mps: 5\n", "planner.yaml");
+  EXPECT_DOUBLE_EQ(config.planner.sampler.limits.max_speed_mps, 5.0);
+  EXPECT_DOUBLE_EQ(config.planner.sampler.reference_speed_mps, 5.0);
+  // Inverted limits are still refused, naming them.
+  EXPECT_THAT(ErrorOf("planner:\n  sampler:\n    limits:\n      min_speed_mps: 6\n"
+                      "      max_speed_mps: 5\n"),
+              HasSubstr("speed_mps"));
+}
+
 TEST(PlannerConfigTest, WritingAndReadingBackGivesTheSameValues) {
   PlannerConfig config;
   config.planner.deadline_ms = 60.0 + 0.1 + 0.2;  // Not a short decimal.

@@ -4,6 +4,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -421,6 +422,14 @@ PlannerConfig ParsePlannerConfigYaml(const std::string& yaml_text, const std::st
   PlannerConfig config;
   std::map<std::string, int> lines;
   Describe(&config)->Read(root, source_name, &lines);
+  // reference_speed_mps is not read: each cycle sets it to the goal's desired speed clamped to
+  // the limits. Validate with the default clamped the same way, so that limits below it (a
+  // max_speed_mps under 8 m/s) load; inverted limits are left for the validation to name.
+  SamplerOptions& sampler = config.planner.sampler;
+  if (sampler.limits.min_speed_mps <= sampler.limits.max_speed_mps)
+    sampler.reference_speed_mps = std::clamp(sampler.reference_speed_mps,
+                                             sampler.limits.min_speed_mps,
+                                             sampler.limits.max_speed_mps);
   try {
     ValidateHypothesisOptions(config.hypotheses);
     ValidateWorstCaseOptions(config.worst_case);
