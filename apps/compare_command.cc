@@ -219,11 +219,12 @@ int RunCompare(const CompareFlags& flags, const std::string& settings,
   std::vector<sim::ComparisonScene> scenes = LoadScenarioScenes(flags.scenarios);
   for (int i = 0; i < flags.generated; ++i) {
     const std::uint64_t seed = flags.seed + static_cast<std::uint64_t>(i);
-    // A fixed layout makes other scenes than the random one of the same seed: name it too.
-    const std::string name = flags.layout == "random"
-                                 ? "gen-" + std::to_string(seed)
-                                 : "gen-" + flags.layout + "-" + std::to_string(seed);
-    scenes.push_back({name, GenerateScene(generator, seed), std::nullopt});
+    Scene scene = GenerateScene(generator, seed);
+    // A fixed layout makes other scenes than the random one of the same seed: they keep the
+    // generator's own name, gen-LAYOUT-SEED.
+    std::string name = flags.layout == "random" ? "gen-" + std::to_string(seed)
+                                                : scene.scenario_id();
+    scenes.push_back({std::move(name), std::move(scene), std::nullopt});
   }
 
   const bool tty = isatty(fileno(stderr)) != 0;
