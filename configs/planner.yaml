@@ -50,6 +50,8 @@ planner:
   refinement_passes: 2
   fallback_deceleration_mps2: 4
   emergency_deceleration_mps2: 6
+  parking_area_speed_mps: 4.17
+  parking_area_radius_m: 15
   sampler:
     horizon_s: 4
     step_s: 0.1

@@ -10,10 +10,12 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -40,8 +42,10 @@ MapFeature Feature(std::int64_t id, MapFeatureType type, std::vector<Vec2> point
 }
 
 /// The ego at the origin heading +x at kSpeed on a straight road with edges at y = ±4 m, a goal
-/// 200 m ahead along the lane centre, plus `obstacles` (static obstacle polygons).
-Scene RoadScene(const std::vector<std::vector<Vec2>>& obstacles = {}) {
+/// 200 m ahead along the lane centre, plus `obstacles` (static obstacle polygons) and `extra`
+/// map features (ids from 100 on).
+Scene RoadScene(const std::vector<std::vector<Vec2>>& obstacles = {},
+                std::vector<MapFeature> extra = {}) {
   SceneData d = testing::MakeSceneData({});
   for (AgentState& s : d.tracks[0].states) s = testing::MakeState(0, 0, 0, 4.5, 1.9, kSpeed, 0);
   d.map_features.push_back(Feature(1, MapFeatureType::kRoadEdge, {{-20, 4}, {220, 4}}));
@@ -49,6 +53,11 @@ Scene RoadScene(const std::vector<std::vector<Vec2>>& obstacles = {}) {
   std::int64_t id = 10;
   for (const auto& polygon : obstacles)
     d.map_features.push_back(Feature(id++, MapFeatureType::kStaticObstacle, polygon));
+  id = 100;
+  for (MapFeature& feature : extra) {
+    feature.id = id++;
+    d.map_features.push_back(std::move(feature));
+  }
   PlanningGoal goal;
   goal.position = {200, 0};
   goal.desired_speed_mps = kSpeed;
@@ -182,6 +191,41 @@ TEST(PlannerTest, FreeRoadProgressesAboutSpeedTimesHorizon) {
     EXPECT_EQ(result.load.hypotheses, 0);
     EXPECT_EQ(result.load.collision_objects, 2);  // the two road edges
     EXPECT_GT(result.load.collision_checks, 0);
+  }
+}
+
+TEST(PlannerTest, AParkingSpaceNearTheEgoLowersTheReferenceSpeed) {
+  // A 5.5 × 2.5 m space beyond the road edge, its near side `gap_m` from the ego's centre.
+  const auto scene_with_space = [](double gap_m) {
+    return RoadScene({}, {Feature(0, MapFeatureType::kParkingSpace,
+                                  {{0, gap_m}, {5.5, gap_m}, {5.5, gap_m + 2.5}, {0, gap_m + 2.5}})});
+  };
+  const PlannerOptions options = FastOptions("ipopt");
+  ASSERT_LT(options.parking_area_speed_mps, 0.6 * kSpeed);
+  ASSERT_GT(options.parking_area_radius_m, 4.5);
+  ASSERT_LT(options.parking_area_radius_m, 20.0);
+  // The refinement holds the reference speed, so the trajectory ends nearer the parking speed
+  // than the cruise speed when a space is 4.5 m away, and keeps cruising when it is 20 m away
+  // or the rule is off.
+  const double midway_mps = 0.5 * (kSpeed + options.parking_area_speed_mps);
+  const PlanResult near = PlanTrajectory(scene_with_space(4.5), EmptySet(), options);
+  ASSERT_EQ(near.status, PlanStatus::kOk) << near.reason;
+  ASSERT_EQ(near.cost_source, "refinement");
+  ExpectValidTrajectory(near);
+  EXPECT_LT(near.trajectory.states.back().speed_mps, midway_mps);
+  EXPECT_LT(near.progress_m, 0.9 * kSpeed * 4.0);
+
+  PlannerOptions off = options;
+  off.parking_area_speed_mps = 0.0;
+  for (const auto& [name, scene, opts] :
+       {std::tuple{"far", scene_with_space(20.0), options},
+        std::tuple{"off", scene_with_space(4.5), off}}) {
+    SCOPED_TRACE(name);
+    const PlanResult result = PlanTrajectory(scene, EmptySet(), opts);
+    ASSERT_EQ(result.status, PlanStatus::kOk) << result.reason;
+    ASSERT_EQ(result.cost_source, "refinement");
+    EXPECT_GT(result.trajectory.states.back().speed_mps, midway_mps);
+    EXPECT_GT(result.progress_m, 0.9 * kSpeed * 4.0);
   }
 }
 
@@ -431,6 +475,16 @@ TEST(PlannerTest, BadOptionsThrowNamingTheField) {
   options = PlannerOptions{};
   options.max_agent_discs = 0;
   EXPECT_THROW(ValidatePlannerOptions(options), std::invalid_argument);
+  for (double bad : {-1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    options = PlannerOptions{};
+    options.parking_area_speed_mps = bad;
+    EXPECT_THAT([&] { ValidatePlannerOptions(options); },
+                ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("parking_area_speed_mps")));
+    options = PlannerOptions{};
+    options.parking_area_radius_m = bad;
+    EXPECT_THAT([&] { ValidatePlannerOptions(options); },
+                ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("parking_area_radius_m")));
+  }
   EXPECT_NO_THROW(ValidatePlannerOptions(PlannerOptions{}));
 }
 

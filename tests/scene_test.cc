@@ -173,6 +173,12 @@ TEST(GeometryTest, PolygonAndDistances) {
   EXPECT_DOUBLE_EQ(PointSegmentDistance({5, 4}, {0, 0}, {2, 0}), 5.0);
   EXPECT_DOUBLE_EQ(PolylineLength({{0, 0}, {3, 4}, {3, 10}}), 11.0);
   EXPECT_DOUBLE_EQ(PointPolylineDistance({4, 7}, {{0, 0}, {3, 4}, {3, 10}}), 1.0);
+  // A polygon's distance counts the closing edge (last vertex to first) and is 0 inside.
+  EXPECT_DOUBLE_EQ(PointPolygonDistance({1, 1}, square), 0.0);
+  EXPECT_DOUBLE_EQ(PointPolygonDistance({-3, 1}, square), 3.0);
+  EXPECT_DOUBLE_EQ(PointPolylineDistance({-3, 1}, square), std::hypot(3.0, 1.0));
+  EXPECT_DOUBLE_EQ(PointPolygonDistance({5, 6}, square), 5.0);
+  EXPECT_TRUE(std::isinf(PointPolygonDistance({0, 0}, {})));
 }
 
 TEST(GeometryTest, ArcLengthPathInterpolatesAndProjects) {

@@ -199,16 +199,6 @@ double PointBoxDistance(const Vec2& p, const OrientedBox& box) {
   return std::hypot(std::max(along, 0.0), std::max(across, 0.0));
 }
 
-/// Distance [m] from p to a closed polygon (0 inside).
-double PointPolygonDistance(const Vec2& p, const std::vector<Vec2>& polygon) {
-  if (PointInPolygon(p, polygon)) return 0.0;
-  double best = kInfinity;
-  for (std::size_t i = 0; i < polygon.size(); ++i) {
-    best = std::min(best, PointSegmentDistance(p, polygon[i], polygon[(i + 1) % polygon.size()]));
-  }
-  return best;
-}
-
 void ValidateEgo(const OrientedBox& ego, double t_s, double weight_threshold, const char* query) {
   const auto fail = [&](const std::string& what) {
     throw std::invalid_argument(std::string("CollisionWorld::") + query + ": " + what);

@@ -33,10 +33,25 @@ std::string FieldError(const std::string& field, T value, const std::string& rul
 
 /// The ego's state at the scene's current step, clamped to the limits.
 
-/// The goal's desired speed (finite and >= 0: Scene::Validate), else PlanningGoal's default.
-double ReferenceSpeed(const Scene& scene, const VehicleLimits& limits) {
-  const double desired =
+/// Whether a parking-space map feature lies within radius_m of `position` [m, scene frame].
+bool NearParkingSpace(const Scene& scene, const Vec2& position, double radius_m) {
+  for (const MapFeature& feature : scene.map_features())
+    if (feature.type == MapFeatureType::kParkingSpace &&
+        PointPolygonDistance(position, feature.points) <= radius_m)
+      return true;
+  return false;
+}
+
+/// The goal's desired speed (finite and >= 0: Scene::Validate), else PlanningGoal's default;
+/// at most options.parking_area_speed_mps (when > 0) while a parking space is within
+/// options.parking_area_radius_m of the ego at `ego_position`; clamped to the limits.
+double ReferenceSpeed(const Scene& scene, const Vec2& ego_position, const PlannerOptions& options,
+                      const VehicleLimits& limits) {
+  double desired =
       scene.goal() ? scene.goal()->desired_speed_mps : PlanningGoal{}.desired_speed_mps;
+  if (options.parking_area_speed_mps > 0.0 && desired > options.parking_area_speed_mps &&
+      NearParkingSpace(scene, ego_position, options.parking_area_radius_m))
+    desired = options.parking_area_speed_mps;
   return std::clamp(desired, limits.min_speed_mps, limits.max_speed_mps);
 }
 
@@ -278,6 +293,13 @@ void ValidatePlannerOptions(const PlannerOptions& options) {
       !std::isfinite(options.obstacle_selection_radius_m))
     throw std::invalid_argument(FieldError("obstacle_selection_radius_m",
                                            options.obstacle_selection_radius_m, "must be >= 0"));
+  if (!(options.parking_area_speed_mps >= 0.0) || !std::isfinite(options.parking_area_speed_mps))
+    throw std::invalid_argument(FieldError("parking_area_speed_mps",
+                                           options.parking_area_speed_mps,
+                                           "must be >= 0 and finite (0: off)"));
+  if (!(options.parking_area_radius_m >= 0.0) || !std::isfinite(options.parking_area_radius_m))
+    throw std::invalid_argument(FieldError("parking_area_radius_m", options.parking_area_radius_m,
+                                           "must be >= 0 and finite"));
   if (!(options.fallback_deceleration_mps2 > 0.0) ||
       !std::isfinite(options.fallback_deceleration_mps2))
     throw std::invalid_argument(FieldError("fallback_deceleration_mps2",
@@ -589,7 +611,7 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
 
     SamplerOptions sampler = options.sampler;
     sampler.forbid_weight_threshold = options.forbid_weight_threshold;
-    sampler.reference_speed_mps = ReferenceSpeed(scene, limits);
+    sampler.reference_speed_mps = ReferenceSpeed(scene, start.position(), options, limits);
     sampler.ego_length_m = ego_now.length;
     sampler.ego_width_m = ego_now.width;
     const double sampling_budget_ms =

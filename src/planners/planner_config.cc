@@ -333,6 +333,8 @@ void Describe(PlannerOptions* o, Section* s) {
   s->Integer("refinement_passes", &o->refinement_passes);
   s->Real("fallback_deceleration_mps2", &o->fallback_deceleration_mps2);
   s->Real("emergency_deceleration_mps2", &o->emergency_deceleration_mps2);
+  s->Real("parking_area_speed_mps", &o->parking_area_speed_mps);
+  s->Real("parking_area_radius_m", &o->parking_area_radius_m);
   Describe(&o->sampler, &s->Child("sampler"));
   Describe(&o->refinement, &s->Child("refinement"));
   Describe(&o->world, &s->Child("world"));

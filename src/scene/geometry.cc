@@ -87,6 +87,15 @@ double PointPolylineDistance(const Vec2& p, const std::vector<Vec2>& line) {
   return best;
 }
 
+double PointPolygonDistance(const Vec2& p, const std::vector<Vec2>& polygon) {
+  if (polygon.empty()) return std::numeric_limits<double>::infinity();
+  if (PointInPolygon(p, polygon)) return 0.0;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < polygon.size(); ++i)
+    best = std::min(best, PointSegmentDistance(p, polygon[i], polygon[(i + 1) % polygon.size()]));
+  return best;
+}
+
 double PolylineLength(const std::vector<Vec2>& line) {
   double len = 0.0;
   for (std::size_t i = 0; i + 1 < line.size(); ++i) len += Distance(line[i], line[i + 1]);

@@ -110,6 +110,16 @@ struct PlannerOptions {
   /// this instead (clipped to the limits: 6 m/s² is VehicleLimits' hard braking). The planner
   /// has no better answer then, and every metre of stopping distance saved counts.
   double emergency_deceleration_mps2 = 6.0;
+  /// Reference speed [m/s] while a parking space (a parking_space map feature) lies within
+  /// parking_area_radius_m of the ego's centre, >= 0 and finite; 0 turns the rule off. The
+  /// cycle aims for the lower of this and the goal's desired speed. 4.17 m/s = 15 km/h, the
+  /// usual car-park limit: people and cars come out between the parked cars unseen, and at
+  /// 8 m/s the ego cannot stop for one that appears 5 m ahead (docs/planner.md).
+  double parking_area_speed_mps = 4.17;
+  /// How close [m] a parking space must be to the ego's centre for parking_area_speed_mps to
+  /// apply, >= 0 and finite. 15 m: braking from 8 m/s to 4.17 m/s at 2 m/s² takes 11.6 m, so the
+  /// ego is slow by the time it reaches the first space it sees coming.
+  double parking_area_radius_m = 15.0;
   /// How hypotheses and the map become collision objects.
   collision::CollisionWorldOptions world;
 };
@@ -239,7 +249,7 @@ struct PlanResult {
 /// the goal's route from the ego's place on it onward (followed along the ego's valid past, so
 /// that a later leg passing nearer is not taken for it) when the goal has a route, else a
 /// 200 m ray along the ego's heading; reference speed: the goal's desired_speed_mps (8 m/s
-/// without a goal), clamped to the limits. Throws std::invalid_argument only for invalid
+/// without a goal), at most parking_area_speed_mps near a parking space, clamped to the limits. Throws std::invalid_argument only for invalid
 /// options; every other failure, exceptions of any stage included, is a kFallback result.
 PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
                           const PlannerOptions& options = {});

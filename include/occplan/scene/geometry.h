@@ -57,6 +57,10 @@ double PointSegmentDistance(const Vec2& p, const Vec2& a, const Vec2& b);
 /// Distance from p to a polyline [m] (infinite for an empty polyline).
 double PointPolylineDistance(const Vec2& p, const std::vector<Vec2>& polyline);
 
+/// Distance from p to a closed polygon [m]: 0 inside, else to its nearest edge (the last vertex
+/// joins the first); infinite for an empty polygon.
+double PointPolygonDistance(const Vec2& p, const std::vector<Vec2>& polygon);
+
 /// Total length of a polyline [m].
 double PolylineLength(const std::vector<Vec2>& polyline);
 
