@@ -149,9 +149,13 @@ int RunSimulate(const SimulateFlags& flags) {
   std::printf("%s with %s: %s after %.1f s (%s)\n", scene.scenario_id().c_str(),
               flags.predictor.c_str(),
               episode.collision
-                  ? fmt::format("collision with {} {} at {:.1f} s{}", episode.collision_agent_type,
-                                episode.collision_agent_id, episode.collision_time_s,
-                                episode.collision_agent_hidden ? " (hidden at the last re-plan)" : "")
+                  ? fmt::format("collision with {} {} at {:.1f} s{}, on the ego's {} at {:.1f} "
+                                "m/s (the {}'s speed {:.1f} m/s)",
+                                episode.collision_agent_type, episode.collision_agent_id,
+                                episode.collision_time_s,
+                                episode.collision_agent_hidden ? " (hidden at the last re-plan)" : "",
+                                episode.collision_ego_face, episode.collision_ego_speed_mps,
+                                episode.collision_agent_type, episode.collision_agent_speed_mps)
                         .c_str()
                   : "no collision",
               episode.duration_s, episode.end_reason.c_str());

@@ -125,7 +125,8 @@ TEST(SimulationTest, FreeRoadFiguresAreConsistent) {
               ::testing::IsEmpty());
   const nlohmann::json j = nlohmann::json::parse(EpisodeToJson(r));
   for (const char* key :
-       {"collision", "collision_time_s", "collision_agent_id", "min_distance_m", "progress_m",
+       {"collision", "collision_time_s", "collision_agent_id", "collision_ego_speed_mps",
+        "collision_agent_speed_mps", "collision_ego_face", "min_distance_m", "progress_m",
         "time_to_goal_s", "mean_speed_mps", "max_deceleration_mps2", "max_jerk_mps3",
         "planning_ms", "fallback_rate", "trajectory", "cycles"})
     EXPECT_TRUE(j.contains(key)) << key;
@@ -159,10 +160,41 @@ TEST(SimulationTest, WithoutPredictionTheEgoHitsTheHiddenPedestrian) {
   EXPECT_EQ(blind.collision_agent_type, "pedestrian");
   EXPECT_EQ(blind.end_reason, "collision");
   EXPECT_EQ(blind.min_distance_m, 0.0);
+  // The ego drove into the pedestrian: the speeds are the driven state's and the log's at the
+  // collision step, and the contact is not at the ego's rear.
+  const auto step = static_cast<std::size_t>(std::lround(blind.collision_time_s / 0.1));
+  ASSERT_LT(step, blind.trajectory.states.size());
+  EXPECT_EQ(blind.collision_ego_speed_mps, blind.trajectory.states[step].speed_mps);
+  EXPECT_GT(blind.collision_ego_speed_mps, 1.0);
+  const Track* pedestrian = nullptr;
+  for (const Track& t : scene.tracks())
+    if (t.id == blind.collision_agent_id) pedestrian = &t;
+  ASSERT_NE(pedestrian, nullptr);
+  const AgentState& at = pedestrian->states[scene.current_index() + step];
+  EXPECT_DOUBLE_EQ(blind.collision_agent_speed_mps, std::hypot(at.vx, at.vy));
+  EXPECT_THAT(blind.collision_ego_face, ::testing::AnyOf("front", "side"));
   options.cycle.predictor = "oracle";
   const EpisodeResult knowing = SimulateEpisode(scene, options);
   EXPECT_FALSE(knowing.collision);
   EXPECT_GT(knowing.min_distance_m, 0.0);
+}
+
+TEST(SimulationTest, CollisionFaceIsTheEgosFaceNearestTheAgent) {
+  // A 4.5 × 1.9 m ego at the origin heading +x, and agents touching it from each side.
+  const OrientedBox ego{{0, 0}, 0.0, 4.5, 1.9};
+  EXPECT_EQ(CollisionFace(ego, {{3.0, 0.3}, M_PI_2, 4.5, 1.8}), "front");  // crossing the bumper
+  EXPECT_EQ(CollisionFace(ego, {{-4.3, 0.1}, 0.05, 4.5, 1.9}), "rear");    // closing from behind
+  EXPECT_EQ(CollisionFace(ego, {{0.5, 1.7}, 0.0, 4.5, 1.9}), "side");      // alongside, left
+  EXPECT_EQ(CollisionFace(ego, {{-0.5, -1.1}, 0.0, 0.6, 0.6}), "side");    // pedestrian, right
+  // The same in a turned frame: the ego heading +y, a car crossing ahead, a car behind.
+  const OrientedBox north{{10, 5}, M_PI_2, 4.5, 1.9};
+  EXPECT_EQ(CollisionFace(north, {{10.2, 8.0}, 0.0, 4.5, 1.8}), "front");
+  EXPECT_EQ(CollisionFace(north, {{10.0, 0.8}, M_PI_2, 4.5, 1.9}), "rear");
+  // Each of these touches the ego (a collision), and none is deep inside it.
+  for (const OrientedBox& agent :
+       {OrientedBox{{3.0, 0.3}, M_PI_2, 4.5, 1.8}, OrientedBox{{-4.3, 0.1}, 0.05, 4.5, 1.9},
+        OrientedBox{{0.5, 1.7}, 0.0, 4.5, 1.9}, OrientedBox{{-0.5, -1.1}, 0.0, 0.6, 0.6}})
+    EXPECT_TRUE(BoxesOverlap(ego, agent));
 }
 
 TEST(ExpectationsTest, BrokenOnesAreNamedAndOthersPass) {

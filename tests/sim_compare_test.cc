@@ -86,6 +86,12 @@ TEST(CompareTest, JsonHoldsTheDocumentedKeys) {
   }
   EXPECT_EQ(j["scenarios"][0]["scenario"], "gen-5");
   EXPECT_EQ(j["episodes"].size(), 2u);
+  for (const auto& episode : j["episodes"])
+    for (const char* key : {"scenario", "predictor", "collision", "collision_agent_type",
+                            "collision_ego_face", "collision_ego_speed_mps", "progress_m",
+                            "min_distance_m", "planning_ms_median", "fallback_rate",
+                            "expectations"})
+      EXPECT_TRUE(episode.contains(key)) << key;
 }
 
 TEST(CompareTest, BadOptionsThrow) {

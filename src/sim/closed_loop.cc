@@ -79,6 +79,24 @@ double BoxDistance(const OrientedBox& a, const OrientedBox& b) {
   return best;
 }
 
+std::string CollisionFace(const OrientedBox& ego, const OrientedBox& agent) {
+  // The agent box's point nearest the ego's centre: the centre clamped into the agent's box.
+  const double ca = std::cos(agent.heading), sa = std::sin(agent.heading);
+  const Vec2 d = ego.center - agent.center;
+  const double along = std::clamp(d.x * ca + d.y * sa, -0.5 * agent.length, 0.5 * agent.length);
+  const double across =
+      std::clamp(-d.x * sa + d.y * ca, -0.5 * agent.width, 0.5 * agent.width);
+  const Vec2 nearest{agent.center.x + along * ca - across * sa,
+                     agent.center.y + along * sa + across * ca};
+  // That point in the ego's frame, in units of its half extents.
+  const double ce = std::cos(ego.heading), se = std::sin(ego.heading);
+  const Vec2 e = nearest - ego.center;
+  const double x = (e.x * ce + e.y * se) / (0.5 * ego.length);
+  const double y = (-e.x * se + e.y * ce) / (0.5 * ego.width);
+  if (std::abs(x) < std::abs(y)) return "side";
+  return x >= 0.0 ? "front" : "rear";
+}
+
 void ValidateSimulationOptions(const SimulationOptions& options, const Scene& scene) {
   const double dt = SceneStep(scene);
   const double planner_step = options.cycle.planner.sampler.step_s;
@@ -193,6 +211,9 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
         result.collision_agent_id = scene.track(i).id;
         result.collision_agent_type = AgentTypeName(scene.track(i).type);
         result.collision_agent_hidden = hidden[i] != 0;
+        result.collision_ego_speed_mps = s.speed_mps;
+        result.collision_agent_speed_mps = std::hypot(a.vx, a.vy);
+        result.collision_ego_face = CollisionFace(ego_box, a.box());
       }
     }
   };
@@ -329,6 +350,11 @@ std::string EpisodeToJson(const EpisodeResult& r) {
       r.collision ? nlohmann::ordered_json(r.collision_agent_type) : nullptr;
   j["collision_agent_hidden"] =
       r.collision ? nlohmann::ordered_json(r.collision_agent_hidden) : nullptr;
+  j["collision_ego_speed_mps"] =
+      r.collision ? nlohmann::ordered_json(r.collision_ego_speed_mps) : nullptr;
+  j["collision_agent_speed_mps"] =
+      r.collision ? nlohmann::ordered_json(r.collision_agent_speed_mps) : nullptr;
+  j["collision_ego_face"] = r.collision ? nlohmann::ordered_json(r.collision_ego_face) : nullptr;
   j["min_distance_m"] = finite_or_null(r.min_distance_m);
   j["min_distance_agent_id"] =
       r.min_distance_agent_id >= 0 ? nlohmann::ordered_json(r.min_distance_agent_id) : nullptr;

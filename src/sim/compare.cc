@@ -326,6 +326,11 @@ std::string ComparisonToJson(const ComparisonResult& result) {
          {"collision", r.collision},
          {"collision_agent_type", r.collision ? nlohmann::ordered_json(r.collision_agent_type)
                                               : nlohmann::ordered_json(nullptr)},
+         {"collision_ego_face", r.collision ? nlohmann::ordered_json(r.collision_ego_face)
+                                            : nlohmann::ordered_json(nullptr)},
+         {"collision_ego_speed_mps", r.collision
+                                         ? nlohmann::ordered_json(r.collision_ego_speed_mps)
+                                         : nlohmann::ordered_json(nullptr)},
          {"progress_m", r.progress_m},
          {"min_distance_m", std::isfinite(r.min_distance_m) ? nlohmann::ordered_json(r.min_distance_m)
                                                              : nlohmann::ordered_json(nullptr)},
@@ -366,6 +371,9 @@ std::string PartialComparisonToJson(const PartialComparison& p) {
                              {"collision_agent_id", r.collision_agent_id},
                              {"collision_agent_type", r.collision_agent_type},
                              {"collision_agent_hidden", r.collision_agent_hidden},
+                             {"collision_ego_speed_mps", r.collision_ego_speed_mps},
+                             {"collision_agent_speed_mps", r.collision_agent_speed_mps},
+                             {"collision_ego_face", r.collision_ego_face},
                              {"min_distance_m", FiniteOrNull(r.min_distance_m)},
                              {"min_distance_agent_id", r.min_distance_agent_id},
                              {"progress_m", r.progress_m},
@@ -425,6 +433,9 @@ PartialComparison PartialComparisonFromJson(const std::string& text, const std::
     r.collision_agent_id = Get<std::int64_t>(e, "collision_agent_id", source, path);
     r.collision_agent_type = Get<std::string>(e, "collision_agent_type", source, path);
     r.collision_agent_hidden = Get<bool>(e, "collision_agent_hidden", source, path);
+    r.collision_ego_speed_mps = Get<double>(e, "collision_ego_speed_mps", source, path);
+    r.collision_agent_speed_mps = Get<double>(e, "collision_agent_speed_mps", source, path);
+    r.collision_ego_face = Get<std::string>(e, "collision_ego_face", source, path);
     const Json& min_distance = Field(e, "min_distance_m", source, path);
     r.min_distance_m = min_distance.is_null() ? INFINITY
                                               : Get<double>(e, "min_distance_m", source, path);

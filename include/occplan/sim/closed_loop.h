@@ -79,6 +79,14 @@ struct EpisodeResult {
   std::int64_t collision_agent_id = -1;  ///< Track id of the agent hit; −1 without one.
   std::string collision_agent_type;   ///< AgentTypeName of the agent hit; "" without one.
   bool collision_agent_hidden = false;  ///< The agent hit was occluded at the last re-plan.
+  /// The ego's speed at the first overlap [m/s]; 0 without one.
+  double collision_ego_speed_mps = 0.0;
+  /// The agent's logged speed |(vx, vy)| at the first overlap [m/s]; 0 without one.
+  double collision_agent_speed_mps = 0.0;
+  /// The face of the ego's box the agent touched at the first overlap (CollisionFace):
+  /// "front", "side" or "rear"; "" without one. An ego at rest or touched at its rear was run
+  /// into: no plan of its own, short of not being there, avoids that in log replay.
+  std::string collision_ego_face;
   /// Least distance between the ego's box and any true agent's box over the episode [m]
   /// (0 at a collision; +inf when no agent was ever valid).
   double min_distance_m = 0.0;
@@ -131,6 +139,14 @@ std::vector<std::string> CheckExpectations(const ExpectationsSpec& expectations,
 /// The q-quantile (q in [0, 1]) of `values`, interpolating linearly between order statistics;
 /// 0 for no values. The per-cycle medians and 95th percentiles of episodes and comparisons.
 double Quantile(std::vector<double> values, double q);
+
+/// The face of `ego` nearest `agent`: "front", "side" or "rear". The agent box's point nearest
+/// the ego's centre (the centre itself when inside it), in the ego's frame (x along its
+/// heading), scaled by the ego's half length and half width; the front face when its x is the
+/// larger of |x| and |y| and positive, the rear when that and negative, else a side. So a car
+/// crossing just in front of the bumper is "front", a car closing from behind "rear", one
+/// entering a door "side"; a corner goes to the face it reaches furthest into.
+std::string CollisionFace(const OrientedBox& ego, const OrientedBox& agent);
 
 /// Least distance between two boxes [m]: 0 when they overlap.
 double BoxDistance(const OrientedBox& a, const OrientedBox& b);
