@@ -41,7 +41,10 @@ struct TrainConfig {
   double grad_clip_norm = 1.0;       ///< Global gradient-norm clip; 0 disables clipping (>= 0).
   std::int64_t validation_interval = 500;   ///< Steps between validation passes (>= 1).
   std::int64_t checkpoint_interval = 1000;  ///< Steps between checkpoints (>= 1).
-  std::uint64_t seed = 23;                  ///< Seeds torch and the data stream once per run.
+  /// Seeds torch once per run: the initial weights and dropout. The training samples do not
+  /// depend on it (they are keyed by split and index, docs/model-inputs.md), so a fine-tune
+  /// (--init-from) with dropout 0 is the same for every seed.
+  std::uint64_t seed = 23;
 };
 
 /// Sizes of the network plus the loss/matching settings of a run. Widths are numbers of units
