@@ -44,9 +44,9 @@ bool NearParkingSpace(const Scene& scene, const Vec2& position, double radius_m)
 
 /// The goal's desired speed (finite and >= 0: Scene::Validate), else PlanningGoal's default;
 /// at most options.parking_area_speed_mps (when > 0) while a parking space is within
-/// options.parking_area_radius_m of the ego at `ego_position`; clamped to the limits.
-double ReferenceSpeed(const Scene& scene, const Vec2& ego_position, const PlannerOptions& options,
-                      const VehicleLimits& limits) {
+/// options.parking_area_radius_m of the ego at `ego_position`; clamped to the sampler's limits.
+double ReferenceSpeed(const Scene& scene, const Vec2& ego_position, const PlannerOptions& options) {
+  const VehicleLimits& limits = options.sampler.limits;
   double desired =
       scene.goal() ? scene.goal()->desired_speed_mps : PlanningGoal{}.desired_speed_mps;
   if (options.parking_area_speed_mps > 0.0 && desired > options.parking_area_speed_mps &&
@@ -611,7 +611,7 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
 
     SamplerOptions sampler = options.sampler;
     sampler.forbid_weight_threshold = options.forbid_weight_threshold;
-    sampler.reference_speed_mps = ReferenceSpeed(scene, start.position(), options, limits);
+    sampler.reference_speed_mps = ReferenceSpeed(scene, start.position(), options);
     sampler.ego_length_m = ego_now.length;
     sampler.ego_width_m = ego_now.width;
     const double sampling_budget_ms =

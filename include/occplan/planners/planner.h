@@ -249,8 +249,9 @@ struct PlanResult {
 /// the goal's route from the ego's place on it onward (followed along the ego's valid past, so
 /// that a later leg passing nearer is not taken for it) when the goal has a route, else a
 /// 200 m ray along the ego's heading; reference speed: the goal's desired_speed_mps (8 m/s
-/// without a goal), at most parking_area_speed_mps near a parking space, clamped to the limits. Throws std::invalid_argument only for invalid
-/// options; every other failure, exceptions of any stage included, is a kFallback result.
+/// without a goal), at most parking_area_speed_mps near a parking space, clamped to the
+/// limits. Throws std::invalid_argument only for invalid options; every other failure,
+/// exceptions of any stage included, is a kFallback result.
 PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
                           const PlannerOptions& options = {});
 
