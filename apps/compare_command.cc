@@ -40,6 +40,7 @@ struct CompareFlags {
   double occlusion_level = 1.0;
   int threads = 1;
   double duration_s = 0.0;
+  std::string agents = "replay";
   std::string config_path;
   std::string shard;  ///< "I/N", or empty for the whole comparison.
   std::string out_dir;
@@ -201,6 +202,11 @@ int RunCompare(const CompareFlags& flags, const std::string& settings,
   options.simulation.cycle.predictor_options.worst_case = config.worst_case;
   options.simulation.cycle.planner = config.planner;
   options.simulation.duration_s = flags.duration_s;
+  try {
+    options.simulation.agents = sim::AgentBehaviourFromName(flags.agents);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(std::string("--agents: ") + e.what());
+  }
   options.threads = flags.threads;
   options.settings_label = settings;
   if (!flags.shard.empty()) {
@@ -294,6 +300,9 @@ CLI::App* AddCompareCommand(CLI::App& app, std::function<int()>* handler) {
   cmd->add_option("--duration", flags->duration_s,
                   "Seconds per episode (0: the whole logged future)")
       ->capture_default_str();
+  cmd->add_option("--agents", flags->agents,
+                  "How the true agents move: replay (their logs) or reactive (docs/simulation.md)")
+      ->capture_default_str();
   cmd->add_option("--config", flags->config_path, "Planner configuration YAML");
   cmd->add_option("--shard", flags->shard,
                   "Run shard I of N only (scene k belongs to shard k mod N, with every "
@@ -311,6 +320,7 @@ CLI::App* AddCompareCommand(CLI::App& app, std::function<int()>* handler) {
     if (flags->models_dir != "models") settings += " --models " + flags->models_dir;
     settings += fmt::format(" --occlusion-level {}", flags->occlusion_level);
     if (flags->duration_s > 0) settings += fmt::format(" --duration {}", flags->duration_s);
+    if (flags->agents != "replay") settings += " --agents " + flags->agents;
     if (!flags->config_path.empty()) settings += " --config " + flags->config_path;
     std::string line = settings + fmt::format(" --threads {}", flags->threads);
     if (!flags->shard.empty()) line += " --shard " + flags->shard;

@@ -34,6 +34,7 @@ struct SimulateFlags {
   std::string config_path;
   double replan_every_s = 0.2;
   double duration_s = 0.0;
+  std::string agents = "replay";
   std::string out_path;
   std::string picture_path;
   std::string frames_dir;
@@ -98,6 +99,11 @@ int RunSimulate(const SimulateFlags& flags) {
   options.replan_every_s = flags.replan_every_s;
   options.duration_s = flags.duration_s;
   options.keep_cycles = !flags.frames_dir.empty();
+  try {
+    options.agents = sim::AgentBehaviourFromName(flags.agents);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(std::string("--agents: ") + e.what());
+  }
 
   const Scene scene = LoadSceneInput(flags.input, flags.input_flags.options);
   // Deterministic episodes must not depend on the machine's core count: a learned predictor's
@@ -137,7 +143,8 @@ int RunSimulate(const SimulateFlags& flags) {
   WriteFileAtomically(flags.out_path, json.dump(2) + "\n");
   std::vector<std::string> written = {flags.out_path};
   if (!flags.picture_path.empty()) {
-    SaveEpisodePicture(scene, episode, options.cycle.planner.sampler.limits, flags.picture_path);
+    SaveEpisodePicture(sim::DrivenScene(scene, episode), episode,
+                       options.cycle.planner.sampler.limits, flags.picture_path);
     written.push_back(flags.picture_path);
   }
   if (!flags.frames_dir.empty()) {
@@ -177,6 +184,9 @@ int RunSimulate(const SimulateFlags& flags) {
               episode.cycles.size(), hypotheses / cycles, objects / cycles,
               episode.planning_ms_median, episode.planning_ms_p95, episode.planning_ms_max,
               episode.prediction_ms_median, episode.fallback_rate);
+  if (options.agents == sim::AgentBehaviour::kReactive)
+    std::printf("reactive agents: the most any agent fell behind its log is %.1f s\n",
+                episode.max_agent_delay_s);
   if (broken) {
     std::string lines;
     for (const std::string& b : *broken) lines += (lines.empty() ? "" : "; ") + b;
@@ -196,11 +206,12 @@ int SaveEpisodeFrames(const Scene& scene, const sim::EpisodeResult& episode,
   std::filesystem::create_directories(frames_dir);
   std::vector<std::string> captions;
   const std::vector<AgentState> ego_states = sim::DrivenEgoStates(scene, episode);
+  const Scene driven = sim::DrivenScene(scene, episode);
   for (std::size_t i = 0; i < episode.cycles.size(); ++i) {
     const sim::EpisodeCycle& c = episode.cycles[i];
     if (!c.detail) continue;
     const std::vector<AgentState> upto(ego_states.begin(), ego_states.begin() + c.step + 1);
-    const Scene at = sim::SceneAtStep(scene, c.step, upto);
+    const Scene at = sim::SceneAtStep(driven, c.step, upto);
     const std::string caption =
         fmt::format("t = {:.1f} s: {} hypotheses ({} hidden), {} objects, plan {} ({:.1f} ms)",
                     c.t_s, c.load.hypotheses, c.load.hidden_hypotheses, c.load.collision_objects,
@@ -230,6 +241,10 @@ CLI::App* AddSimulateCommand(CLI::App& app, std::function<int()>* handler) {
       ->capture_default_str();
   cmd->add_option("--duration", flags->duration_s,
                   "Seconds to simulate (0: the whole logged future)")
+      ->capture_default_str();
+  cmd->add_option("--agents", flags->agents,
+                  "How the true agents move: replay (their logs) or reactive (their logged paths, "
+                  "braking for the ego they see and for held-up traffic; docs/simulation.md)")
       ->capture_default_str();
   cmd->add_option("--config", flags->config_path,
                   "Planner configuration YAML (configs/planner.yaml)");

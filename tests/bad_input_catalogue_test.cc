@@ -706,6 +706,10 @@ const std::vector<Row>& Rows() {
                  Cli({"simulate", "generated:straight:3", "--predictor", "none", "--duration",
                       "inf", "--out", "@/e.json"}),
                  {"--duration", "inf"}, {"e.json"}});
+    r.push_back({"FlagSimulateAgentsUnknown",
+                 Cli({"simulate", "generated:straight:3", "--predictor", "none", "--agents",
+                      "bumper-cars", "--out", "@/e.json"}),
+                 {"--agents", "bumper-cars"}, {"e.json"}});
     r.push_back({"FlagSimulateSeedNegative",
                  Cli({"simulate", "generated:straight:3", "--predictor", "none", "--seed", "-1",
                       "--out", "@/e.json"}),

@@ -128,7 +128,7 @@ TEST(SimulationTest, FreeRoadFiguresAreConsistent) {
        {"collision", "collision_time_s", "collision_agent_id", "collision_ego_speed_mps",
         "collision_agent_speed_mps", "collision_ego_face", "min_distance_m", "progress_m",
         "time_to_goal_s", "mean_speed_mps", "max_deceleration_mps2", "max_jerk_mps3",
-        "planning_ms", "fallback_rate", "trajectory", "cycles"})
+        "planning_ms", "fallback_rate", "agents", "max_agent_delay_s", "trajectory", "cycles"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["cycles"].size(), 20u);
   EXPECT_TRUE(j["cycles"][0]["load"].contains("collision_objects"));
@@ -255,6 +255,7 @@ TEST(SimulateCommandTest, BadFlagsGiveOneLineErrorsAndNoOutput) {
       {{"--predictor", "none", "--replan-every", "0.15"}, "replan_every_s"},
       {{"--predictor", "none", "--duration", "-1"}, "--duration"},
       {{"--predictor", "none", "--occlusion-level", "2"}, "--occlusion-level"},
+      {{"--predictor", "none", "--agents", "bumper-cars"}, "--agents"},
   };
   testing::ExpectOneLineErrorsAndNoOutput({"simulate", "generated:straight:3", "--out", out}, cases, out);
 }

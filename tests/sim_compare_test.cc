@@ -80,17 +80,18 @@ TEST(CompareTest, JsonHoldsTheDocumentedKeys) {
        {"predictor", "episodes", "collision_rate", "mean_progress_m", "hypotheses_mean",
         "hidden_hypotheses_mean", "trajectories_mean", "collision_objects_mean",
         "collision_checks_mean", "planning_ms_median", "planning_ms_p95", "prediction_ms_median",
-        "fallback_rate"}) {
+        "fallback_rate", "agent_delay_mean_s"}) {
     EXPECT_TRUE(j["rows"][0].contains(key)) << key;
     EXPECT_TRUE(j["scenarios"][0].contains(key)) << key;
   }
   EXPECT_EQ(j["scenarios"][0]["scenario"], "gen-5");
+  EXPECT_EQ(j["agents"], "replay");
   EXPECT_EQ(j["episodes"].size(), 2u);
   for (const auto& episode : j["episodes"])
     for (const char* key : {"scenario", "predictor", "collision", "collision_agent_type",
                             "collision_ego_face", "collision_ego_speed_mps", "progress_m",
                             "min_distance_m", "planning_ms_median", "fallback_rate",
-                            "expectations"})
+                            "max_agent_delay_s", "expectations"})
       EXPECT_TRUE(episode.contains(key)) << key;
 }
 
@@ -121,6 +122,27 @@ ComparisonOptions Shard(ComparisonOptions options, int index, int count) {
   options.shard = {index, count};
   options.settings_label = "two predictors, 0.6 s";
   return options;
+}
+
+TEST(CompareShardTest, ReactiveAgentsAreRecordedAndReadBack) {
+  ComparisonOptions options = NoneAndOracle(1);
+  options.simulation.duration_s = 0.6;
+  options.simulation.agents = AgentBehaviour::kReactive;
+  const PartialComparison part = ComparePartial({TwoScenes()[1]}, Shard(options, 0, 1));
+  const PartialComparison back = PartialComparisonFromJson(PartialComparisonToJson(part), "p.json");
+  ASSERT_EQ(back.episodes.size(), part.episodes.size());
+  for (const ComparisonEpisode& e : back.episodes) EXPECT_EQ(e.result.agents, AgentBehaviour::kReactive);
+  EXPECT_EQ(ComparisonToJson(MergeComparisons({back})), ComparisonToJson(MergeComparisons({part})));
+  EXPECT_EQ(nlohmann::json::parse(ComparisonToJson(MergeComparisons({back})))["agents"], "reactive");
+  // A partial whose behaviour is not a known name is refused, naming the field.
+  nlohmann::json j = nlohmann::json::parse(PartialComparisonToJson(part));
+  j["episodes"][0]["agents"] = "bumper-cars";
+  try {
+    PartialComparisonFromJson(j.dump(), "bad.json");
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("agents"), std::string::npos) << e.what();
+  }
 }
 
 TEST(CompareShardTest, ShardsInAnyOrderThroughJsonMergeIntoTheWholeComparison) {
@@ -279,6 +301,7 @@ TEST(CompareCommandTest, WritesTablesAndPlotsAndRefusesBadFlags) {
       {{"--generated", "1", "--predictors", "matchinformer", "--models", "/nonexistent"},
        "/nonexistent/matchinformer-small.pt"},
       {{"--scenarios", "/nonexistent/dir", "--predictors", "none"}, "/nonexistent/dir"},
+      {{"--generated", "1", "--predictors", "none", "--agents", "bumper-cars"}, "--agents"},
   };
   testing::ExpectOneLineErrorsAndNoOutput({"compare", "--out", bad}, cases, bad);
 }

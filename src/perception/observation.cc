@@ -86,6 +86,15 @@ bool Observation::IsOccludedNow(const Vec2& p) const {
   return false;
 }
 
+bool SightLineClear(const Vec2& from, const Vec2& to, const std::vector<OrientedBox>& boxes,
+                    const std::vector<const std::vector<Vec2>*>& polygons) {
+  for (const OrientedBox& box : boxes)
+    if (perception_internal::SegmentTouchesBox(from, to, box)) return false;
+  for (const std::vector<Vec2>* polygon : polygons)
+    if (perception_internal::SegmentTouchesPolygon(from, to, *polygon)) return false;
+  return true;
+}
+
 Observation Observe(const Scene& scene, const ObservationOptions& options, std::uint64_t seed) {
   ValidateObservationOptions(options);
   const auto& tracks = scene.tracks();

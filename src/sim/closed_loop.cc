@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -125,6 +126,7 @@ void ValidateSimulationOptions(const SimulationOptions& options, const Scene& sc
     throw std::invalid_argument("scene '" + scene.scenario_id() +
                                 "' has no logged future after its current step");
   planners::ValidatePlannerOptions(options.cycle.planner);
+  if (options.agents == AgentBehaviour::kReactive) ValidateReactiveAgentOptions(options.reactive);
 }
 
 Scene SceneAtStep(const Scene& scene, int step, const std::vector<AgentState>& ego_states) {
@@ -189,6 +191,9 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
   result.trajectory.step_s = dt;
   result.trajectory.states.push_back(state);
   result.min_distance_m = kInfinity;
+  result.agents = options.agents;
+  std::optional<ReactiveAgents> agents;
+  if (options.agents == AgentBehaviour::kReactive) agents.emplace(scene, options.reactive);
   const std::vector<Vec2> reference_path = planners::PlanningReferencePath(scene);
   const ArcLengthPath route(reference_path);
   std::vector<std::uint8_t> hidden(scene.tracks().size(), 0);  // At the last re-plan.
@@ -198,7 +203,7 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
     const OrientedBox ego_box = planners::EgoBox(s, ego_length, ego_width);
     for (int i = 0; i < static_cast<int>(scene.tracks().size()); ++i) {
       if (i == scene.sdc_index()) continue;
-      const AgentState& a = scene.track(i).states[step];
+      const AgentState& a = agents ? agents->StateNow(i) : scene.track(i).states[step];
       if (!a.valid) continue;
       const double distance = BoxDistance(ego_box, a.box());
       if (distance < result.min_distance_m) {
@@ -225,7 +230,7 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
     if (options.stop_at_collision && result.collision) break;
     if (options.stop_at_goal && result.time_to_goal_s >= 0.0) break;
     // Re-plan from where the ego is.
-    const Scene now = SceneAtStep(scene, step, ego_states);
+    const Scene now = SceneAtStep(agents ? agents->SceneNow() : scene, step, ego_states);
     planners::PlanningCycleResult cycle =
         planners::RunPlanningCycle(now, cycle_options, *predictor, &state);
     std::fill(hidden.begin(), hidden.end(), 1);
@@ -253,6 +258,11 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
                        (end_step - start_step + replan_steps - 1) / replan_steps);
     const EgoTrajectory driven = planners::RolloutTrajectory(state, controls, dt, limits);
     for (int k = 1; k <= drive; ++k) {
+      // The agents move on at the same time as the ego, reacting to where it was.
+      if (agents)
+        agents->Advance(planners::EgoBox(state, ego_length, ego_width),
+                        {state.speed_mps * std::cos(state.heading_rad),
+                         state.speed_mps * std::sin(state.heading_rad)});
       state = driven.states[k];
       state.t_s = time_of(step + k - start_step);
       result.trajectory.controls.push_back(driven.controls[k - 1]);
@@ -272,6 +282,11 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
     result.end_reason = "goal";
   else
     result.end_reason = end_step == last_logged ? "end of log" : "duration";
+
+  if (agents) {
+    result.max_agent_delay_s = agents->max_delay_s();
+    result.driven_tracks = agents->SceneNow().tracks();
+  }
 
   // Figures of the driven trajectory.
   const std::vector<EgoState>& states = result.trajectory.states;
@@ -306,6 +321,18 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
   result.fallback_rate =
       result.cycles.empty() ? 0.0 : static_cast<double>(fallbacks) / result.cycles.size();
   return result;
+}
+
+Scene DrivenScene(const Scene& scene, const EpisodeResult& episode) {
+  if (episode.driven_tracks.empty()) return scene;
+  if (episode.driven_tracks.size() != scene.tracks().size())
+    throw std::invalid_argument(
+        "DrivenScene: the episode has " + std::to_string(episode.driven_tracks.size()) +
+        " driven tracks, the scene " + std::to_string(scene.tracks().size()));
+  SceneData data = scene.data();
+  for (std::size_t i = 0; i < data.tracks.size(); ++i)
+    if (static_cast<int>(i) != data.sdc_index) data.tracks[i] = episode.driven_tracks[i];
+  return Scene(std::move(data));
 }
 
 std::vector<std::string> CheckExpectations(const ExpectationsSpec& e, const EpisodeResult& r) {
@@ -369,6 +396,8 @@ std::string EpisodeToJson(const EpisodeResult& r) {
                       {"max", r.planning_ms_max}};
   j["prediction_ms_median"] = r.prediction_ms_median;
   j["fallback_rate"] = r.fallback_rate;
+  j["agents"] = AgentBehaviourName(r.agents);
+  j["max_agent_delay_s"] = r.max_agent_delay_s;
   nlohmann::ordered_json rows = nlohmann::ordered_json::array();
   for (std::size_t k = 0; k < r.trajectory.states.size(); ++k) {
     const EgoState& s = r.trajectory.states[k];

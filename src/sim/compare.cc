@@ -32,13 +32,14 @@ ComparisonRow Summarise(const std::string& predictor, const std::string& scenari
   row.scenario = scenario;
   row.episodes = static_cast<int>(episodes.size());
   std::vector<double> progress, goal_times, clearances, hypotheses, hidden, trajectories, objects,
-      checks, planning, prediction;
+      checks, planning, prediction, delays;
   int collisions = 0, fallbacks = 0;
   row.min_clearance_m = INFINITY;
   for (const ComparisonEpisode* e : episodes) {
     const EpisodeResult& r = e->result;
     collisions += r.collision;
     progress.push_back(r.progress_m);
+    delays.push_back(r.max_agent_delay_s);
     if (r.time_to_goal_s >= 0.0) goal_times.push_back(r.time_to_goal_s);
     if (std::isfinite(r.min_distance_m)) {
       clearances.push_back(r.min_distance_m);
@@ -79,6 +80,7 @@ ComparisonRow Summarise(const std::string& predictor, const std::string& scenari
   row.planning_ms_p95 = Quantile(planning, 0.95);
   row.prediction_ms_median = Quantile(prediction, 0.5);
   row.fallback_rate = row.cycles ? static_cast<double>(fallbacks) / row.cycles : 0.0;
+  row.agent_delay_mean_s = Mean(delays);
   return row;
 }
 
@@ -109,6 +111,7 @@ nlohmann::ordered_json RowJson(const ComparisonRow& r) {
   j["planning_ms_p95"] = r.planning_ms_p95;
   j["prediction_ms_median"] = r.prediction_ms_median;
   j["fallback_rate"] = r.fallback_rate;
+  j["agent_delay_mean_s"] = r.agent_delay_mean_s;
   j["expectations_met"] = r.expectations_met;
   j["expectations_checked"] = r.expectations_checked;
   return j;
@@ -313,6 +316,8 @@ ComparisonResult MergeComparisons(const std::vector<PartialComparison>& parts) {
 
 std::string ComparisonToJson(const ComparisonResult& result) {
   nlohmann::ordered_json j;
+  j["agents"] = AgentBehaviourName(result.episodes.empty() ? AgentBehaviour::kReplay
+                                                           : result.episodes.front().result.agents);
   j["rows"] = nlohmann::ordered_json::array();
   for (const ComparisonRow& r : result.rows) j["rows"].push_back(RowJson(r));
   j["scenarios"] = nlohmann::ordered_json::array();
@@ -336,6 +341,7 @@ std::string ComparisonToJson(const ComparisonResult& result) {
                                                              : nlohmann::ordered_json(nullptr)},
          {"planning_ms_median", r.planning_ms_median},
          {"fallback_rate", r.fallback_rate},
+         {"max_agent_delay_s", r.max_agent_delay_s},
          {"expectations", e.expectations_checked ? nlohmann::ordered_json(e.broken)
                                                  : nlohmann::ordered_json(nullptr)}});
   }
@@ -388,6 +394,8 @@ std::string PartialComparisonToJson(const PartialComparison& p) {
                              {"prediction_ms_median", r.prediction_ms_median},
                              {"fallback_rate", r.fallback_rate},
                              {"end_reason", r.end_reason},
+                             {"agents", AgentBehaviourName(r.agents)},
+                             {"max_agent_delay_s", r.max_agent_delay_s},
                              {"cycles", cycles}});
   }
   return j.dump() + "\n";
@@ -452,6 +460,12 @@ PartialComparison PartialComparisonFromJson(const std::string& text, const std::
     r.prediction_ms_median = Get<double>(e, "prediction_ms_median", source, path);
     r.fallback_rate = Get<double>(e, "fallback_rate", source, path);
     r.end_reason = Get<std::string>(e, "end_reason", source, path);
+    try {
+      r.agents = AgentBehaviourFromName(Get<std::string>(e, "agents", source, path));
+    } catch (const std::invalid_argument& error) {
+      Bad(source, path + ".agents: " + error.what());
+    }
+    r.max_agent_delay_s = Get<double>(e, "max_agent_delay_s", source, path);
     const Json& cycles = Field(e, "cycles", source, path);
     if (!cycles.is_array()) Bad(source, path + ".cycles is not an array");
     for (std::size_t k = 0; k < cycles.size(); ++k) {
@@ -490,7 +504,7 @@ std::string ComparisonToCsv(const ComparisonResult& result) {
          "min_clearance_mean_m,hypotheses_mean,hypotheses_p95,hidden_hypotheses_mean,"
          "trajectories_mean,collision_objects_mean,collision_objects_p95,collision_checks_mean,"
          "collision_checks_p95,planning_ms_median,planning_ms_p95,prediction_ms_median,"
-         "fallback_rate,expectations_met,expectations_checked\n";
+         "fallback_rate,expectations_met,expectations_checked,agent_delay_mean_s\n";
   auto line = [&out](const ComparisonRow& r) {
     out << r.predictor << ',' << r.scenario << ',' << r.episodes << ',' << r.cycles << ','
         << r.collision_rate << ',' << r.mean_progress_m << ','
@@ -501,7 +515,7 @@ std::string ComparisonToCsv(const ComparisonResult& result) {
         << r.collision_checks_mean << ',' << r.collision_checks_p95 << ','
         << r.planning_ms_median << ',' << r.planning_ms_p95 << ',' << r.prediction_ms_median
         << ',' << r.fallback_rate << ',' << r.expectations_met << ',' << r.expectations_checked
-        << '\n';
+        << ',' << r.agent_delay_mean_s << '\n';
   };
   for (const ComparisonRow& r : result.rows) line(r);
   for (const ComparisonRow& r : result.scenarios) line(r);

@@ -89,6 +89,13 @@ struct Observation {
   bool IsOccludedNow(const Vec2& p) const;
 };
 
+/// Whether the segment from → to touches none of `boxes` and none of `polygons` (closed
+/// polygons, as static obstacles): the line of sight between two points, with the ray-caster's
+/// own segment tests. The closed loop's reactive agents use it to ask whether they can see the
+/// ego (sim/reactive_agents.h).
+bool SightLineClear(const Vec2& from, const Vec2& to, const std::vector<OrientedBox>& boxes,
+                    const std::vector<const std::vector<Vec2>*>& polygons);
+
 /// Checks every option; throws std::invalid_argument naming the field and its value: level in
 /// [0, 1], range > 0, focal radius >= 0, history_steps >= 1, spacing > 0 (and not so small that
 /// the anchor grid explodes), max_grid_anchors >= 1, every value finite.

@@ -13,6 +13,7 @@
 #include "occplan/predict/hypothesis_predictor.h"
 #include "occplan/scenario/spec.h"
 #include "occplan/scene/scene.h"
+#include "occplan/sim/reactive_agents.h"
 
 namespace occplan::sim {
 
@@ -43,6 +44,11 @@ struct SimulationOptions {
   /// Keep every cycle's observation, hypotheses and plan in the result (for pictures; memory
   /// grows with the episode).
   bool keep_cycles = false;
+  /// How the true agents move: replay their logs (the default, and what every published figure
+  /// of docs/planner-results.md uses unless it says otherwise) or react (ReactiveAgents).
+  AgentBehaviour agents = AgentBehaviour::kReplay;
+  /// The reactive agents' settings (with agents = kReactive only).
+  ReactiveAgentOptions reactive;
   /// Called after each re-plan with the cycles done and the most the episode can have.
   std::function<void(int done, int total)> progress;
 };
@@ -81,7 +87,8 @@ struct EpisodeResult {
   bool collision_agent_hidden = false;  ///< The agent hit was occluded at the last re-plan.
   /// The ego's speed at the first overlap [m/s]; 0 without one.
   double collision_ego_speed_mps = 0.0;
-  /// The agent's logged speed |(vx, vy)| at the first overlap [m/s]; 0 without one.
+  /// The agent's speed |(vx, vy)| at the first overlap (logged, or as it reacted) [m/s]; 0
+  /// without one.
   double collision_agent_speed_mps = 0.0;
   /// The face of the ego's box the agent touched at the first overlap (CollisionFace):
   /// "front", "side" or "rear"; "" without one. An ego at rest or touched at its rear was run
@@ -107,13 +114,24 @@ struct EpisodeResult {
   double fallback_rate = 0.0;         ///< Share of cycles that fell back.
   /// Why the episode ended: "duration", "end of log", "collision" or "goal".
   std::string end_reason;
+  /// How the true agents moved (SimulationOptions::agents).
+  AgentBehaviour agents = AgentBehaviour::kReplay;
+  /// The most any true agent fell behind its log [s] (ReactiveAgents::DelayS): how much the
+  /// ego held up traffic. 0 in replay.
+  double max_agent_delay_s = 0.0;
+  /// With reactive agents: every track as the agents drove it (the ego's as logged), one state
+  /// per scene step, the log continued from each agent's clock after the episode's end (for
+  /// pictures: DrivenScene). Empty in replay.
+  std::vector<Track> driven_tracks;
   std::vector<EpisodeCycle> cycles;  ///< Every re-plan, in order.
 };
 
 /// Runs one episode from the scene's current step. The ego starts at its logged state (speed
 /// |(vx, vy)|, steering 0) and then exists only as simulated: at each re-plan the scene seen by
 /// the cycle has the ego's logged states up to the start, the driven states since, and nothing
-/// after now; the other agents keep their logged tracks. Collisions and distances are checked
+/// after now; the other agents keep their logged tracks (or react: SimulationOptions::agents,
+/// and then each cycle sees the agents' driven past and their logs continued from now on, an
+/// oracle's "future" included). Collisions and distances are checked
 /// at every 0.1 s step against every valid true agent. Throws std::invalid_argument for bad
 /// options (and std::runtime_error for a checkpoint that cannot be loaded); never for what
 /// happens in the episode.
@@ -128,6 +146,10 @@ Scene SceneAtStep(const Scene& scene, int step, const std::vector<AgentState>& e
 /// The ego's states from step 0 to the episode's last step: the logged ones up to the scene's
 /// current step, then the driven ones (for SceneAtStep and pictures).
 std::vector<AgentState> DrivenEgoStates(const Scene& scene, const EpisodeResult& episode);
+
+/// The scene with the agents as they moved in the episode: `scene` itself in replay, its tracks
+/// replaced by episode.driven_tracks with reactive agents (for pictures and frames).
+Scene DrivenScene(const Scene& scene, const EpisodeResult& episode);
 
 /// The expectations a scenario file declares (ExpectationsSpec), checked on an episode: one
 /// line per broken one ("collision with pedestrian 10 at 3.5 s", "progress 18.7 m < 20 m",

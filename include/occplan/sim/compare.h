@@ -71,6 +71,9 @@ struct ComparisonRow {
   double planning_ms_median = 0.0, planning_ms_p95 = 0.0;
   double prediction_ms_median = 0.0;
   double fallback_rate = 0.0;  ///< Share of cycles that fell back.
+  /// Mean over episodes of the most any true agent fell behind its log [s]
+  /// (EpisodeResult::max_agent_delay_s; 0 in replay).
+  double agent_delay_mean_s = 0.0;
   /// Episodes whose scenario expectations applied and held / applied.
   int expectations_met = 0, expectations_checked = 0;
 };
@@ -129,8 +132,8 @@ std::string PartialComparisonToJson(const PartialComparison& partial);
 /// anything else.
 PartialComparison PartialComparisonFromJson(const std::string& text, const std::string& source);
 
-/// compare.json (docs/simulation.md): `rows`, `scenarios`, and `episodes` (scenario,
-/// predictor, collision, progress, min distance, expectations).
+/// compare.json (docs/simulation.md): `agents` (the agent behaviour), `rows`, `scenarios`, and
+/// `episodes` (scenario, predictor, collision, progress, min distance, expectations).
 std::string ComparisonToJson(const ComparisonResult& result);
 
 /// compare.csv: one line per row, predictors first, then scenarios.
