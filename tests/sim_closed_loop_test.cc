@@ -246,6 +246,24 @@ TEST(SimulateCommandTest, WritesTheEpisodePictureAndFrames) {
   EXPECT_THAT(run.out, HasSubstr("re-plans"));
 }
 
+TEST(SimulateCommandTest, ReactiveAgentsAreRecordedAndDrawn) {
+  const std::string dir = ::testing::TempDir() + "/simulate-reactive";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string out = dir + "/episode.json", picture = dir + "/episode.png",
+                    frames = dir + "/frames";
+  const testing::CliResult run = testing::RunCli(
+      {"simulate", "generated:straight:3", "--predictor", "none", "--duration", "1", "--agents",
+       "reactive", "--out", out, "--picture", picture, "--frames", frames});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const nlohmann::json j = nlohmann::json::parse(testing::ReadFile(out));
+  EXPECT_EQ(j["agents"], "reactive");
+  EXPECT_GE(j["max_agent_delay_s"].get<double>(), 0.0);
+  EXPECT_TRUE(std::filesystem::exists(picture));
+  EXPECT_TRUE(std::filesystem::exists(frames + "/frame_004.png"));
+  EXPECT_THAT(run.out, HasSubstr("reactive agents: the most any agent fell behind its log"));
+}
+
 TEST(SimulateCommandTest, BadFlagsGiveOneLineErrorsAndNoOutput) {
   const std::string out = ::testing::TempDir() + "/simulate-bad.json";
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {

@@ -292,6 +292,16 @@ TEST(CompareCommandTest, WritesTablesAndPlotsAndRefusesBadFlags) {
                            "collision_vs_progress.png"})
     EXPECT_TRUE(std::filesystem::exists(dir + "/" + file)) << file;
   EXPECT_THAT(testing::ReadFile(dir + "/compare.md"), HasSubstr("occplan compare --generated 1"));
+  // With reactive agents the command line says so, and compare.json records it.
+  const std::string reactive = ::testing::TempDir() + "/compare-reactive";
+  std::filesystem::remove_all(reactive);
+  const testing::CliResult run_reactive =
+      testing::RunCli({"compare", "--generated", "1", "--seed", "5", "--predictors", "none",
+                       "--duration", "0.4", "--agents", "reactive", "--out", reactive});
+  ASSERT_EQ(run_reactive.exit_code, 0) << run_reactive.err;
+  EXPECT_THAT(testing::ReadFile(reactive + "/compare.md"), HasSubstr("--agents reactive"));
+  EXPECT_EQ(nlohmann::json::parse(testing::ReadFile(reactive + "/compare.json"))["agents"],
+            "reactive");
   const std::string bad = ::testing::TempDir() + "/compare-bad";
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
       {{"--predictors", "none"}, "nothing to compare"},
