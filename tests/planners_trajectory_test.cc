@@ -126,6 +126,12 @@ TEST(TrajectoryTest, RouteArcsFollowTheLegTheEgoDrivesOn) {
   for (std::size_t k = 0; k < arcs.size(); ++k)
     EXPECT_NEAR(arcs[k], straight.states[k].x_m, 1e-9) << "state " << k;
   EXPECT_TRUE(RouteArcsOfStates(ArcLengthPath(), straight.states).empty());
+  // Progress is first to last of those arcs: the 30 steps along the way out, not the distance
+  // to the way back's nearer point.
+  EXPECT_NEAR(RouteProgressOfStates(route, straight.states),
+              straight.states.back().x_m - straight.states.front().x_m, 1e-9);
+  EXPECT_EQ(RouteProgressOfStates(ArcLengthPath(), straight.states), 0.0);
+  EXPECT_EQ(RouteProgressOfStates(route, {}), 0.0);
   // The start is looked for on the first kReferenceStartWindowM only.
   EXPECT_NEAR(RouteArcAtStart(route, {10.0, 2.0}), 10.0, 1e-9);
   EXPECT_NEAR(NextRouteArc(route, 10.0, {10.0, 2.0}, {11.0, 2.0}), 11.0, 1e-9);

@@ -55,6 +55,7 @@ TEST(ReactiveAgentsTest, UnhinderedAgentsReplayTheirLogExactly) {
     EXPECT_EQ(agents.DelayS(car), 0.0);
   }
   EXPECT_EQ(agents.max_delay_s(), 0.0);
+  EXPECT_THROW(agents.Advance(ego, {0, 0}), std::out_of_range);  // Past the log's end.
 }
 
 TEST(ReactiveAgentsTest, ACarStopsBehindAnEgoStandingInItsLane) {

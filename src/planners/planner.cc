@@ -103,8 +103,7 @@ std::string VerifyTrajectory(const EgoTrajectory& trajectory,
 
 
 double ProgressAlong(const std::vector<Vec2>& path, const EgoTrajectory& trajectory) {
-  const std::vector<double> arcs = RouteArcsOfStates(ArcLengthPath(path), trajectory.states);
-  return arcs.empty() ? 0.0 : arcs.back() - arcs.front();
+  return RouteProgressOfStates(ArcLengthPath(path), trajectory.states);
 }
 
 void CountHypotheses(const Scene& scene, const HypothesisSet& set, PlanLoad* load) {

@@ -157,6 +157,11 @@ std::vector<double> RouteArcsOfStates(const ArcLengthPath& route,
   return arcs;
 }
 
+double RouteProgressOfStates(const ArcLengthPath& route, const std::vector<EgoState>& states) {
+  const std::vector<double> arcs = RouteArcsOfStates(route, states);
+  return arcs.empty() ? 0.0 : arcs.back() - arcs.front();
+}
+
 double PurePursuitSteering(const EgoState& state, const ArcLengthPath& route, double arc_m,
                            const VehicleLimits& limits) {
   if (route.empty()) return 0.0;

@@ -293,8 +293,7 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
   const std::vector<EgoControl>& applied = result.trajectory.controls;
   result.duration_s = states.back().t_s;
   // Followed state by state: the end's nearest point on the route can lie on a later leg.
-  const std::vector<double> arcs = planners::RouteArcsOfStates(route, states);
-  result.progress_m = arcs.empty() ? 0.0 : arcs.back() - arcs.front();
+  result.progress_m = planners::RouteProgressOfStates(route, states);
   double length = 0.0;
   for (std::size_t k = 1; k < states.size(); ++k)
     length += Distance(states[k - 1].position(), states[k].position());

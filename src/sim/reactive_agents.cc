@@ -146,6 +146,9 @@ double ReactiveAgents::DelayS(int index) const {
 }
 
 void ReactiveAgents::Advance(const OrientedBox& ego_box, const Vec2& ego_velocity) {
+  if (step_ + 1 >= scene_.num_steps())
+    throw std::out_of_range("ReactiveAgents::Advance: scene '" + scene_.scenario_id() +
+                            "' has no step after " + std::to_string(step_));
   const std::vector<Track>& tracks = scene_.tracks();
   const int n = static_cast<int>(tracks.size());
   const int sdc = scene_.sdc_index();

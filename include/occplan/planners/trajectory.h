@@ -110,6 +110,10 @@ double NextRouteArc(const ArcLengthPath& route, double arc_m, const Vec2& from, 
 /// the start (RouteArcAtStart, then NextRouteArc). Empty for an empty route or trajectory.
 std::vector<double> RouteArcsOfStates(const ArcLengthPath& route,
                                       const std::vector<EgoState>& states);
+/// Progress [m] along a reference path from the first state to the last: the difference of
+/// their RouteArcsOfStates, so that a later leg passing nearer the end does not count. 0 for an
+/// empty route or trajectory.
+double RouteProgressOfStates(const ArcLengthPath& route, const std::vector<EgoState>& states);
 
 /// The ego's box [m] at a state, for an ego of the given length and width.
 OrientedBox EgoBox(const EgoState& state, double length_m, double width_m);

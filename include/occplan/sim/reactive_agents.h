@@ -74,7 +74,8 @@ class ReactiveAgents {
   ReactiveAgents(const Scene& scene, ReactiveAgentOptions options);
 
   /// Moves every agent one scene step on, reacting to the world as it is now: the ego's box
-  /// `ego_box` and velocity `ego_velocity` [m/s, scene frame] at the current step.
+  /// `ego_box` and velocity `ego_velocity` [m/s, scene frame] at the current step. Throws
+  /// std::out_of_range at the scene's last step.
   void Advance(const OrientedBox& ego_box, const Vec2& ego_velocity);
 
   /// The scene step the agents are at.
