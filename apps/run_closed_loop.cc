@@ -53,6 +53,11 @@ void CheckRunClosedLoopFlags(const RunClosedLoopFlags& flags) {
     options.checkpoint = Checkpoint(flags, p);
     MakeHypothesisPredictor(p, options);
   }
+  try {
+    sim::AgentBehaviourFromName(flags.agents);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(std::string("--agents: ") + e.what());
+  }
   if (!(flags.duration_s >= 0.0) || !std::isfinite(flags.duration_s))
     throw std::runtime_error(
         fmt::format("--duration {} must be >= 0 (0: the whole logged future)", flags.duration_s));
@@ -77,6 +82,7 @@ std::vector<std::string> RunClosedLoop(const Scene& scene, const RunClosedLoopFl
     options.cycle.predictor = predictor;
     if (IsLearned(predictor)) options.cycle.predictor_options.checkpoint = Checkpoint(flags, predictor);
     options.duration_s = flags.duration_s;
+    options.agents = sim::AgentBehaviourFromName(flags.agents);
     options.keep_cycles = i == 0;
     sim::ValidateSimulationOptions(options, scene);
     const auto started = std::chrono::steady_clock::now();
@@ -93,7 +99,8 @@ std::vector<std::string> RunClosedLoop(const Scene& scene, const RunClosedLoopFl
 
     const std::string stem = out_dir + "/episode-" + predictor;
     WriteFileAtomically(stem + ".json", sim::EpisodeToJson(episode) + "\n");
-    SaveEpisodePicture(scene, episode, options.cycle.planner.sampler.limits, stem + ".png");
+    SaveEpisodePicture(sim::DrivenScene(scene, episode), episode,
+                       options.cycle.planner.sampler.limits, stem + ".png");
     written.push_back(stem + ".json");
     written.push_back(stem + ".png");
     if (i == 0) {
@@ -124,8 +131,8 @@ std::vector<std::string> RunClosedLoop(const Scene& scene, const RunClosedLoopFl
   if (!flags.predictors.empty()) {
     const std::string doc =
         fmt::format("# {} closed loop\n\nPer re-plan means; planning = world build + sampling + "
-                    "refinement + verification (docs/simulation.md).\n\n{}",
-                    scene.scenario_id(), table);
+                    "refinement + verification (docs/simulation.md). True agents: {}.\n\n{}",
+                    scene.scenario_id(), flags.agents, table);
     WriteFileAtomically(out_dir + "/load.md", doc);
     written.push_back(out_dir + "/load.md");
     std::printf("\n%s\n", table.c_str());

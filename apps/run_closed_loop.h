@@ -22,10 +22,13 @@ struct RunClosedLoopFlags {
   double occlusion_level = 1.0;
   std::uint64_t seed = 0;
   double sensor_range_m = 50.0;
+  /// How the true agents move: "replay" or "reactive" (docs/simulation.md).
+  std::string agents = "replay";
 };
 
 /// Throws naming the flag or the file for an unknown predictor, a missing checkpoint, one that
-/// does not load or holds the other model, or a negative duration (before anything runs).
+/// does not load or holds the other model, an unknown agent behaviour, or a negative duration
+/// (before anything runs).
 void CheckRunClosedLoopFlags(const RunClosedLoopFlags& flags);
 
 /// Simulates `scene` closed loop once per predictor (deterministic episodes, docs/simulation.md)

@@ -670,6 +670,9 @@ const std::vector<Row>& Rows() {
     r.push_back({"FlagRunDurationNan",
                  Cli({"run", "--duration", "nan", "--predictors", "none", "--out", "@/out"}),
                  {"--duration", "nan"}, {"out"}});
+    r.push_back({"FlagRunAgentsUnknown",
+                 Cli({"run", "--agents", "bumper-cars", "--predictors", "none", "--out", "@/out"}),
+                 {"--agents", "bumper-cars"}, {"out"}});
     r.push_back({"FlagRunOcclusionLevelNegative",
                  Cli({"run", "--occlusion-level", "-0.5", "--predictors", "none", "--out", "@/out"}),
                  {"occlusion_level", "-0.5"}, {"out"}});

@@ -99,7 +99,9 @@ TEST(CliTest, RunWritesPictureSceneAndInfo) {
   EXPECT_NO_THROW(nlohmann::json::parse(testing::ReadFile(dir + "/info.json")));
   const nlohmann::json episode = nlohmann::json::parse(testing::ReadFile(dir + "/episode-oracle.json"));
   EXPECT_EQ(episode["predictor"], "oracle");
+  EXPECT_EQ(episode["agents"], "replay");
   EXPECT_NEAR(episode["duration_s"].get<double>(), 1.0, 1e-9);
+  EXPECT_NE(testing::ReadFile(dir + "/load.md").find("True agents: replay."), std::string::npos);
   // The printed load table has one row per predictor, in order.
   const std::size_t none_row = r.out.find("| none |"), oracle_row = r.out.find("| oracle |");
   ASSERT_NE(none_row, std::string::npos) << r.out;
@@ -116,6 +118,8 @@ TEST(CliTest, RunChecksItsClosedLoopFlagsBeforeWritingAnything) {
       "needs " + dir + "/none/matchinformer-small.pt");
   ExpectOneLineError(RunCli({"run", "--out", dir, "--predictors", "none", "--duration", "-1"}),
                      "--duration -1 must be >= 0");
+  ExpectOneLineError(RunCli({"run", "--out", dir, "--predictors", "none", "--agents", "psychic"}),
+                     "--agents: agent behaviour 'psychic' is unknown");
   EXPECT_FALSE(fs::exists(dir));
 }
 
