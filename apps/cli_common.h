@@ -11,6 +11,7 @@
 #include <string>
 
 #include "occplan/perception/observation.h"
+#include "occplan/sim/reactive_agents.h"
 #include "scene_input.h"
 
 namespace occplan::cli {
@@ -118,6 +119,20 @@ inline ShardFlag ParseShardFlag(const std::string& text) {
     throw std::runtime_error("--shard '" + text + "' is not I/N with 0 <= I < N (e.g. 0/4)");
   return shard;
 }
+
+/// The value of --agents (replay or reactive); throws std::runtime_error naming the flag
+/// otherwise.
+inline sim::AgentBehaviour ParseAgentsFlag(const std::string& name) {
+  try {
+    return sim::AgentBehaviourFromName(name);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(std::string("--agents: ") + e.what());
+  }
+}
+
+inline constexpr const char* kAgentsHelp =
+    "How the true agents move: replay (their logs) or reactive (their logged paths, braking for "
+    "the ego they see and for held-up traffic; docs/simulation.md)";
 
 inline constexpr const char* kInputHelp =
     "Scene: FILE.yaml, FILE.tfrecord (WOMD), FILE.xml (CommonRoad) or generated:LAYOUT:SEED";

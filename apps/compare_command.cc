@@ -202,11 +202,7 @@ int RunCompare(const CompareFlags& flags, const std::string& settings,
   options.simulation.cycle.predictor_options.worst_case = config.worst_case;
   options.simulation.cycle.planner = config.planner;
   options.simulation.duration_s = flags.duration_s;
-  try {
-    options.simulation.agents = sim::AgentBehaviourFromName(flags.agents);
-  } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(std::string("--agents: ") + e.what());
-  }
+  options.simulation.agents = ParseAgentsFlag(flags.agents);
   options.threads = flags.threads;
   options.settings_label = settings;
   if (!flags.shard.empty()) {
@@ -300,9 +296,7 @@ CLI::App* AddCompareCommand(CLI::App& app, std::function<int()>* handler) {
   cmd->add_option("--duration", flags->duration_s,
                   "Seconds per episode (0: the whole logged future)")
       ->capture_default_str();
-  cmd->add_option("--agents", flags->agents,
-                  "How the true agents move: replay (their logs) or reactive (docs/simulation.md)")
-      ->capture_default_str();
+  cmd->add_option("--agents", flags->agents, kAgentsHelp)->capture_default_str();
   cmd->add_option("--config", flags->config_path, "Planner configuration YAML");
   cmd->add_option("--shard", flags->shard,
                   "Run shard I of N only (scene k belongs to shard k mod N, with every "

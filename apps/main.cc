@@ -142,9 +142,7 @@ int Main(int argc, char** argv) {
   run->add_option("--duration", run_loop.duration_s,
                   "Seconds to simulate (0: the whole logged future)")
       ->capture_default_str();
-  run->add_option("--agents", run_loop.agents,
-                  "How the true agents move: replay (their logs) or reactive (docs/simulation.md)")
-      ->capture_default_str();
+  run->add_option("--agents", run_loop.agents, kAgentsHelp)->capture_default_str();
 
   CLI::App* scene_cmd = app.add_subcommand("scene", "Generate, inspect and draw scenes");
   scene_cmd->require_subcommand(1);

@@ -15,6 +15,7 @@
 #include "occplan/predict/hypothesis_predictor.h"
 #include "occplan/scene/atomic_file.h"
 #include "occplan/sim/closed_loop.h"
+#include "cli_common.h"
 #include "plan_picture.h"
 #include "simulate_command.h"
 
@@ -53,11 +54,7 @@ void CheckRunClosedLoopFlags(const RunClosedLoopFlags& flags) {
     options.checkpoint = Checkpoint(flags, p);
     MakeHypothesisPredictor(p, options);
   }
-  try {
-    sim::AgentBehaviourFromName(flags.agents);
-  } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(std::string("--agents: ") + e.what());
-  }
+  ParseAgentsFlag(flags.agents);
   if (!(flags.duration_s >= 0.0) || !std::isfinite(flags.duration_s))
     throw std::runtime_error(
         fmt::format("--duration {} must be >= 0 (0: the whole logged future)", flags.duration_s));
@@ -82,7 +79,7 @@ std::vector<std::string> RunClosedLoop(const Scene& scene, const RunClosedLoopFl
     options.cycle.predictor = predictor;
     if (IsLearned(predictor)) options.cycle.predictor_options.checkpoint = Checkpoint(flags, predictor);
     options.duration_s = flags.duration_s;
-    options.agents = sim::AgentBehaviourFromName(flags.agents);
+    options.agents = ParseAgentsFlag(flags.agents);
     options.keep_cycles = i == 0;
     sim::ValidateSimulationOptions(options, scene);
     const auto started = std::chrono::steady_clock::now();

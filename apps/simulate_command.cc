@@ -99,11 +99,7 @@ int RunSimulate(const SimulateFlags& flags) {
   options.replan_every_s = flags.replan_every_s;
   options.duration_s = flags.duration_s;
   options.keep_cycles = !flags.frames_dir.empty();
-  try {
-    options.agents = sim::AgentBehaviourFromName(flags.agents);
-  } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(std::string("--agents: ") + e.what());
-  }
+  options.agents = ParseAgentsFlag(flags.agents);
 
   const Scene scene = LoadSceneInput(flags.input, flags.input_flags.options);
   // Deterministic episodes must not depend on the machine's core count: a learned predictor's
@@ -242,10 +238,7 @@ CLI::App* AddSimulateCommand(CLI::App& app, std::function<int()>* handler) {
   cmd->add_option("--duration", flags->duration_s,
                   "Seconds to simulate (0: the whole logged future)")
       ->capture_default_str();
-  cmd->add_option("--agents", flags->agents,
-                  "How the true agents move: replay (their logs) or reactive (their logged paths, "
-                  "braking for the ego they see and for held-up traffic; docs/simulation.md)")
-      ->capture_default_str();
+  cmd->add_option("--agents", flags->agents, kAgentsHelp)->capture_default_str();
   cmd->add_option("--config", flags->config_path,
                   "Planner configuration YAML (configs/planner.yaml)");
   cmd->add_option("--out", flags->out_path, "Episode JSON (docs/simulation.md)")->required();

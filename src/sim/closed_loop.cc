@@ -57,6 +57,17 @@ bool ReachedGoal(const PlanningGoal& goal, const Vec2& p) {
   return Distance(p, goal.position) <= goal.tolerance_m;
 }
 
+/// Replaces every track of `data` but the ego's by `tracks` (one per track); throws naming
+/// `caller` for a wrong count.
+void ReplaceAgentTracks(const std::vector<Track>& tracks, const char* caller, SceneData* data) {
+  if (tracks.size() != data->tracks.size())
+    throw std::invalid_argument(std::string(caller) + ": " + std::to_string(tracks.size()) +
+                                " agent tracks for a scene of " +
+                                std::to_string(data->tracks.size()));
+  for (std::size_t i = 0; i < tracks.size(); ++i)
+    if (static_cast<int>(i) != data->sdc_index) data->tracks[i] = tracks[i];
+}
+
 }  // namespace
 
 double Quantile(std::vector<double> values, double q) {
@@ -129,7 +140,8 @@ void ValidateSimulationOptions(const SimulationOptions& options, const Scene& sc
   if (options.agents == AgentBehaviour::kReactive) ValidateReactiveAgentOptions(options.reactive);
 }
 
-Scene SceneAtStep(const Scene& scene, int step, const std::vector<AgentState>& ego_states) {
+Scene SceneAtStep(const Scene& scene, int step, const std::vector<AgentState>& ego_states,
+                  const std::vector<Track>* agent_tracks) {
   if (step < 0 || step >= scene.num_steps())
     throw std::invalid_argument("SceneAtStep: step " + std::to_string(step) + " outside [0, " +
                                 std::to_string(scene.num_steps() - 1) + "]");
@@ -137,6 +149,7 @@ Scene SceneAtStep(const Scene& scene, int step, const std::vector<AgentState>& e
     throw std::invalid_argument("SceneAtStep: " + std::to_string(ego_states.size()) +
                                 " ego states for step " + std::to_string(step));
   SceneData data = scene.data();
+  if (agent_tracks) ReplaceAgentTracks(*agent_tracks, "SceneAtStep", &data);
   Track& ego = data.tracks[data.sdc_index];
   for (int k = 0; k < scene.num_steps(); ++k)
     ego.states[k] = k <= step ? ego_states[k] : AgentState{};
@@ -230,7 +243,9 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
     if (options.stop_at_collision && result.collision) break;
     if (options.stop_at_goal && result.time_to_goal_s >= 0.0) break;
     // Re-plan from where the ego is.
-    const Scene now = SceneAtStep(agents ? agents->SceneNow() : scene, step, ego_states);
+    std::vector<Track> agent_tracks;
+    if (agents) agent_tracks = agents->TracksNow();
+    const Scene now = SceneAtStep(scene, step, ego_states, agents ? &agent_tracks : nullptr);
     planners::PlanningCycleResult cycle =
         planners::RunPlanningCycle(now, cycle_options, *predictor, &state);
     std::fill(hidden.begin(), hidden.end(), 1);
@@ -285,7 +300,7 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
 
   if (agents) {
     result.max_agent_delay_s = agents->max_delay_s();
-    result.driven_tracks = agents->SceneNow().tracks();
+    result.driven_tracks = agents->TracksNow();
   }
 
   // Figures of the driven trajectory.
@@ -324,13 +339,8 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
 
 Scene DrivenScene(const Scene& scene, const EpisodeResult& episode) {
   if (episode.driven_tracks.empty()) return scene;
-  if (episode.driven_tracks.size() != scene.tracks().size())
-    throw std::invalid_argument(
-        "DrivenScene: the episode has " + std::to_string(episode.driven_tracks.size()) +
-        " driven tracks, the scene " + std::to_string(scene.tracks().size()));
   SceneData data = scene.data();
-  for (std::size_t i = 0; i < data.tracks.size(); ++i)
-    if (static_cast<int>(i) != data.sdc_index) data.tracks[i] = episode.driven_tracks[i];
+  ReplaceAgentTracks(episode.driven_tracks, "DrivenScene", &data);
   return Scene(std::move(data));
 }
 

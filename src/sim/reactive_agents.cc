@@ -267,16 +267,22 @@ void ReactiveAgents::Advance(const OrientedBox& ego_box, const Vec2& ego_velocit
   }
 }
 
-Scene ReactiveAgents::SceneNow() const {
-  SceneData data = scene_.data();
+std::vector<Track> ReactiveAgents::TracksNow() const {
+  std::vector<Track> tracks = scene_.tracks();
   const int steps = scene_.num_steps();
-  for (int i = 0; i < static_cast<int>(data.tracks.size()); ++i) {
-    if (i == data.sdc_index) continue;
-    std::vector<AgentState>& states = data.tracks[i].states;
+  for (int i = 0; i < static_cast<int>(tracks.size()); ++i) {
+    if (i == scene_.sdc_index()) continue;
+    std::vector<AgentState>& states = tracks[i].states;
     for (int k = 0; k < steps; ++k)
       states[k] =
           k <= step_ ? driven_[i][k] : LoggedAt(scene_.tracks()[i], clock_[i] + (k - step_));
   }
+  return tracks;
+}
+
+Scene ReactiveAgents::SceneNow() const {
+  SceneData data = scene_.data();
+  data.tracks = TracksNow();
   data.current_index = step_;
   return Scene(std::move(data));
 }

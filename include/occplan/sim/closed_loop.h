@@ -139,9 +139,12 @@ EpisodeResult SimulateEpisode(const Scene& scene, const SimulationOptions& optio
 
 /// The scene as the cycle at `step` sees it: the ego's track replaced by `ego_states` (the
 /// states from step 0 to `step`, each valid, with the ego's box size), invalid afterwards, and
-/// the current index set to `step`. Throws std::invalid_argument for a step outside the scene
-/// or a wrong number of states.
-Scene SceneAtStep(const Scene& scene, int step, const std::vector<AgentState>& ego_states);
+/// the current index set to `step`. With `agent_tracks` (one per track of the scene, as
+/// ReactiveAgents::TracksNow), the other agents' tracks are replaced by them (the ego's entry
+/// is not used). Throws std::invalid_argument for a step outside the scene or a wrong number
+/// of states or tracks.
+Scene SceneAtStep(const Scene& scene, int step, const std::vector<AgentState>& ego_states,
+                  const std::vector<Track>* agent_tracks = nullptr);
 
 /// The ego's states from step 0 to the episode's last step: the logged ones up to the scene's
 /// current step, then the driven ones (for SceneAtStep and pictures).

@@ -87,9 +87,11 @@ class ReactiveAgents {
   /// The largest delay any agent has had so far [s].
   double max_delay_s() const { return max_delay_s_; }
 
-  /// The scene as the agents drove it: each track's states are the driven ones up to the
-  /// current step, then its log continued from its clock (what it would do, unhindered, from
-  /// now on). The ego's track is the scene's, unchanged.
+  /// Every track as the agents drove it: the driven states up to the current step, then its
+  /// log continued from its clock (what it would do, unhindered, from now on). The ego's track
+  /// is the scene's, unchanged.
+  std::vector<Track> TracksNow() const;
+  /// The scene with TracksNow() and the current index at step().
   Scene SceneNow() const;
 
  private:
