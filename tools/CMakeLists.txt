@@ -19,3 +19,9 @@ if(OCCPLAN_BUILD_TESTS)
   set_tests_properties(faults_kill_resume_train_and_evaluate PROPERTIES TIMEOUT 300
                        LABELS faults)
 endif()
+
+# positives_breakdown: where a model's positives lie, by hidden-agent kind and by the map
+# (docs/results.md, "Where the positives lie"). A diagnostic command, not a test.
+add_executable(positives_breakdown positives_breakdown.cc)
+target_link_libraries(positives_breakdown PRIVATE occplan nlohmann_json::nlohmann_json
+                      occplan_warnings)

@@ -1,0 +1,367 @@
+// positives_breakdown: where a model's predicted positives lie, by the kind of hidden agent
+// and by the map. A diagnostic for docs/results.md ("Where the positives lie"), not a test.
+//
+//   positives_breakdown --model A.pt [--model B.pt ...] [--levels 0,0.5,1] [--samples N]
+//                       [--split validation|test] [--threshold 0.5] --out FILE.json
+//
+// For every model and occlusion level it scores generated samples as `occplan evaluate` does
+// (the same samples, the same one-to-one matching at 2 m, eval/metrics.h) and splits:
+//  - the hidden agents by kind (a vehicle that never moves in the scene, a moving vehicle, a
+//    pedestrian, a cyclist): how many, and how many of them are matched (sensitivity);
+//  - the positives: matched ones by the kind of the agent they match; unmatched ones within
+//    2 m of a hidden agent (duplicates) by that agent's kind; the rest ("far") by where the
+//    predicted position lies: inside a building (static obstacle), in a parking space, on a
+//    sidewalk, within 1.8 m of a lane centre, elsewhere; and by the distance to the nearest hidden
+//    agent.
+// It prints one table per model and writes every count to FILE.json (atomically). `--list K`
+// also prints, for the first model, the first K samples' counts with the `occplan predict`
+// arguments that draw them.
+#include <torch/torch.h>
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "occplan/eval/metrics.h"
+#include "occplan/model/informer.h"
+#include "occplan/scene/atomic_file.h"
+#include "occplan/scene/geometry.h"
+#include "occplan/train/checkpoint.h"
+#include "occplan/train/dataset.h"
+
+namespace {
+
+using namespace occplan;
+
+enum Kind { kStandingVehicle, kMovingVehicle, kPedestrian, kCyclist, kNumKinds };
+const char* KindName(int k) {
+  static const char* names[] = {"standing_vehicle", "moving_vehicle", "pedestrian", "cyclist"};
+  return names[k];
+}
+enum Place { kBuilding, kParkingSpace, kSidewalk, kLane, kElsewhere, kNumPlaces };
+const char* PlaceName(int p) {
+  static const char* names[] = {"building", "parking_space", "sidewalk", "lane", "elsewhere"};
+  return names[p];
+}
+constexpr int kNumDistanceBins = 3;  // 2-4 m, 4-8 m, > 8 m
+const char* DistanceBinName(int b) {
+  static const char* names[] = {"2-4m", "4-8m", "over8m"};
+  return names[b];
+}
+
+int KindOf(const Track& track) {
+  if (track.type == AgentType::kPedestrian) return kPedestrian;
+  if (track.type == AgentType::kCyclist) return kCyclist;
+  double max_speed = 0.0;
+  for (const AgentState& s : track.states)
+    if (s.valid) max_speed = std::max(max_speed, std::hypot(s.vx, s.vy));
+  return max_speed < 0.2 ? kStandingVehicle : kMovingVehicle;
+}
+
+struct Counts {
+  std::int64_t samples = 0, grid_anchors = 0, positives = 0;
+  std::int64_t hidden[kNumKinds] = {}, matched[kNumKinds] = {};
+  std::int64_t duplicates_near[kNumKinds] = {};
+  std::int64_t far_at[kNumPlaces] = {};
+  std::int64_t far_distance[kNumDistanceBins] = {};
+  std::int64_t far_near_observed = 0;    // far positives within 3 m of an observed agent
+  std::int64_t far_probability[3] = {};  // q in (t, 0.6], (0.6, 0.8], (0.8, 1]
+  std::int64_t far_offset[3] = {};       // |p̂ - anchor| <= 1 m, 1-3 m, > 3 m
+  std::int64_t far_on_past = 0;          // within 2 m of where some agent was in the last 1 s
+  std::int64_t far_on_future = 0;        // within 2 m of where some agent will be in the next 8 s
+  double probability_sum = 0.0;          // Σ q over the grid anchors
+};
+
+/// A number of flag `flag`; throws std::invalid_argument naming the flag and the text.
+double ParseNumber(const std::string& flag, const std::string& text) {
+  std::size_t used = 0;
+  double value = 0.0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size() || !std::isfinite(value))
+    throw std::invalid_argument(flag + " " + text + " is not a number");
+  return value;
+}
+
+int ParseCount(const std::string& flag, const std::string& text) {
+  const double value = ParseNumber(flag, text);
+  if (value != std::floor(value) || value < 0 || value > 1e7)
+    throw std::invalid_argument(flag + " " + text + " is not a count");
+  return static_cast<int>(value);
+}
+
+std::vector<double> ParseLevels(const std::string& text) {
+  std::vector<double> values;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    values.push_back(ParseNumber("--levels", item));
+    if (values.back() < 0.0 || values.back() > 1.0)
+      throw std::invalid_argument("--levels: " + item + " is outside [0, 1]");
+  }
+  if (values.empty()) throw std::invalid_argument("--levels is empty");
+  return values;
+}
+
+int PlaceOf(const Vec2& p, const Scene& scene) {
+  for (const MapFeature& f : scene.map_features())
+    if (f.type == MapFeatureType::kStaticObstacle && PointInPolygon(p, f.points)) return kBuilding;
+  for (const MapFeature& f : scene.map_features())
+    if (f.type == MapFeatureType::kParkingSpace && PointInPolygon(p, f.points))
+      return kParkingSpace;
+  for (const MapFeature& f : scene.map_features())
+    if (f.type == MapFeatureType::kSidewalk && PointInPolygon(p, f.points)) return kSidewalk;
+  for (const MapFeature& f : scene.map_features())
+    if (f.type == MapFeatureType::kLaneCenter && PointPolylineDistance(p, f.points) < 1.8)
+      return kLane;
+  return kElsewhere;
+}
+
+void Score(const train::InferenceModel& model, const train::Example& example, const Scene& scene,
+           double threshold, Counts* c) {
+  torch::NoGradGuard no_grad;
+  model::Informer network = model.network;
+  const model::SceneBatch batch = model::CollateScenes({example.input});
+  const model::ModelOutput out = network->forward(batch);
+  const torch::Tensor q = out.OccupancyProbability().to(torch::kFloat64).contiguous();
+  const torch::Tensor position = out.position.to(torch::kFloat64).contiguous();
+  const auto occ = q.accessor<double, 2>();
+  const auto pos = position.accessor<double, 3>();
+  const model::SceneSample& sample = example.input;
+  std::vector<eval::OccupancyAnchor> anchors;
+  std::vector<int> anchor_of_index(sample.anchors.size(), -1);
+  std::vector<Vec2> anchor_points;  // the grid anchors themselves [m], ego frame
+  for (std::size_t n = 0; n < sample.anchors.size(); ++n) {
+    if (!sample.anchors[n].is_grid) continue;
+    anchor_of_index[n] = static_cast<int>(anchors.size());
+    anchors.push_back({{pos[0][n][0], pos[0][n][1]}, occ[0][n]});
+    anchor_points.push_back({sample.anchors[n].x, sample.anchors[n].y});
+    c->probability_sum += occ[0][n];
+  }
+  c->grid_anchors += static_cast<std::int64_t>(anchors.size());
+  std::vector<eval::HiddenTruth> hidden;
+  std::vector<int> kinds;
+  std::vector<Vec2> observed;
+  for (const model::TargetAgent& a : example.targets.agents) {
+    if (!a.hidden) {
+      observed.push_back(a.position);
+      continue;
+    }
+    const int label = a.label_anchor >= 0 ? anchor_of_index[a.label_anchor] : -1;
+    hidden.push_back({a.position, label});
+    kinds.push_back(KindOf(scene.track(a.track_index)));
+  }
+  const eval::OccupancyOutcome o = eval::MatchOccupancy(anchors, hidden, 2.0, threshold);
+  ++c->samples;
+  c->positives += o.positives;
+  std::vector<bool> matched_anchor(anchors.size(), false);
+  for (std::size_t g = 0; g < hidden.size(); ++g) {
+    ++c->hidden[kinds[g]];
+    if (o.match[g] >= 0) {
+      ++c->matched[kinds[g]];
+      matched_anchor[o.match[g]] = true;
+    }
+  }
+  const double cos_h = std::cos(sample.ego_heading), sin_h = std::sin(sample.ego_heading);
+  for (std::size_t a = 0; a < anchors.size(); ++a) {
+    if (!(anchors[a].probability > threshold) || matched_anchor[a]) continue;
+    double nearest = std::numeric_limits<double>::infinity();
+    int nearest_kind = -1;
+    for (std::size_t g = 0; g < hidden.size(); ++g) {
+      const double d = Distance(anchors[a].predicted_position, hidden[g].position);
+      if (d < nearest) nearest = d, nearest_kind = kinds[g];
+    }
+    if (nearest <= 2.0) {
+      ++c->duplicates_near[nearest_kind];
+      continue;
+    }
+    const Vec2& e = anchors[a].predicted_position;
+    const double prob = anchors[a].probability;
+    ++c->far_probability[prob <= 0.6 ? 0 : prob <= 0.8 ? 1 : 2];
+    const double offset = Distance(e, anchor_points[a]);
+    ++c->far_offset[offset <= 1.0 ? 0 : offset <= 3.0 ? 1 : 2];
+    double nearest_observed = std::numeric_limits<double>::infinity();
+    for (const Vec2& seen : observed)
+      nearest_observed = std::min(nearest_observed, Distance(e, seen));
+    if (nearest_observed <= 3.0) ++c->far_near_observed;
+    const Vec2 in_scene{sample.ego_position.x + cos_h * e.x - sin_h * e.y,
+                        sample.ego_position.y + sin_h * e.x + cos_h * e.y};
+    ++c->far_at[PlaceOf(in_scene, scene)];
+    bool on_past = false, on_future = false;
+    const int now = scene.current_index();
+    for (std::size_t t = 0; t < scene.tracks().size(); ++t) {
+      if (static_cast<int>(t) == scene.sdc_index()) continue;
+      const auto& states = scene.tracks()[t].states;
+      for (int k = 0; k < static_cast<int>(states.size()); ++k) {
+        if (!states[k].valid || Distance(states[k].position(), in_scene) > 2.0) continue;
+        if (k <= now && k >= now - 10) on_past = true;
+        if (k > now) on_future = true;
+      }
+    }
+    c->far_on_past += on_past;
+    c->far_on_future += on_future;
+    ++c->far_distance[nearest <= 4.0 ? 0 : nearest <= 8.0 ? 1 : 2];
+  }
+}
+
+nlohmann::json ToJson(const Counts& c) {
+  nlohmann::json j;
+  j["samples"] = c.samples;
+  j["grid_anchors"] = c.grid_anchors;
+  j["positives"] = c.positives;
+  j["probability_sum"] = c.probability_sum;
+  for (int k = 0; k < kNumKinds; ++k) {
+    j["hidden"][KindName(k)] = c.hidden[k];
+    j["matched"][KindName(k)] = c.matched[k];
+    j["duplicates_near"][KindName(k)] = c.duplicates_near[k];
+  }
+  for (int p = 0; p < kNumPlaces; ++p) j["far_at"][PlaceName(p)] = c.far_at[p];
+  for (int b = 0; b < kNumDistanceBins; ++b)
+    j["far_distance"][DistanceBinName(b)] = c.far_distance[b];
+  j["far_near_observed"] = c.far_near_observed;
+  j["far_probability"] = {c.far_probability[0], c.far_probability[1], c.far_probability[2]};
+  j["far_on_past"] = c.far_on_past;
+  j["far_on_future"] = c.far_on_future;
+  j["far_offset"] = {c.far_offset[0], c.far_offset[1], c.far_offset[2]};
+  return j;
+}
+
+void Print(const std::string& name, double level, const Counts& c) {
+  std::int64_t hidden = 0, matched = 0, dup = 0, far = 0;
+  for (int k = 0; k < kNumKinds; ++k)
+    hidden += c.hidden[k], matched += c.matched[k], dup += c.duplicates_near[k];
+  for (int p = 0; p < kNumPlaces; ++p) far += c.far_at[p];
+  const double h = hidden > 0 ? static_cast<double>(hidden) : 1.0;
+  std::printf(
+      "%s level %.2f: %lld samples, %.1f grid anchors/sample, %.2f hidden/sample, "
+      "positives/hidden %.2f (matched %.2f, duplicates %.2f, far %.2f), Σq/hidden %.2f\n",
+      name.c_str(), level, static_cast<long long>(c.samples),
+      static_cast<double>(c.grid_anchors) / c.samples, hidden / static_cast<double>(c.samples),
+      c.positives / h, matched / h, dup / h, far / h, c.probability_sum / h);
+  for (int k = 0; k < kNumKinds; ++k)
+    std::printf("  %-17s hidden %6lld  sensitivity %.3f  duplicates per agent %.2f\n", KindName(k),
+                static_cast<long long>(c.hidden[k]),
+                c.hidden[k] ? static_cast<double>(c.matched[k]) / c.hidden[k] : 0.0,
+                c.hidden[k] ? static_cast<double>(c.duplicates_near[k]) / c.hidden[k] : 0.0);
+  std::printf("  far positives per hidden agent:");
+  for (int p = 0; p < kNumPlaces; ++p) std::printf(" %s %.2f", PlaceName(p), c.far_at[p] / h);
+  std::printf(" | by distance:");
+  for (int b = 0; b < kNumDistanceBins; ++b)
+    std::printf(" %s %.2f", DistanceBinName(b), c.far_distance[b] / h);
+  std::printf(
+      "\n  far: within 3 m of an observed agent %.2f | q (t,0.6] %.2f (0.6,0.8] %.2f >0.8 %.2f | "
+      "offset <=1 %.2f 1-3 %.2f >3 %.2f\n",
+      c.far_near_observed / h, c.far_probability[0] / h, c.far_probability[1] / h,
+      c.far_probability[2] / h, c.far_offset[0] / h, c.far_offset[1] / h, c.far_offset[2] / h);
+  std::printf("  far: on an agent's last 1 s %.2f, on an agent's next 8 s %.2f\n",
+              c.far_on_past / h, c.far_on_future / h);
+}
+
+int Run(int argc, char** argv) {
+  std::vector<std::string> models;
+  std::vector<double> levels = {0.0, 0.25, 0.5, 0.75, 1.0};
+  int samples = 400;
+  double threshold = 0.5;
+  std::string split = "validation", out;
+  int list = 0;  // print the first `list` samples' counts for the first model
+  for (int i = 1; i < argc; ++i) {
+    const std::string flag = argv[i];
+    if (i + 1 >= argc) throw std::invalid_argument(flag + " needs a value");
+    const std::string value = argv[++i];
+    if (flag == "--model")
+      models.push_back(value);
+    else if (flag == "--levels")
+      levels = ParseLevels(value);
+    else if (flag == "--samples")
+      samples = ParseCount(flag, value);
+    else if (flag == "--threshold")
+      threshold = ParseNumber(flag, value);
+    else if (flag == "--split")
+      split = value;
+    else if (flag == "--out")
+      out = value;
+    else if (flag == "--list")
+      list = ParseCount(flag, value);
+    else
+      throw std::invalid_argument("unknown flag " + flag);
+  }
+  if (models.empty() || out.empty()) throw std::invalid_argument("--model and --out are required");
+  if (samples < 1) throw std::invalid_argument("--samples must be >= 1");
+  if (!(threshold >= 0.0 && threshold <= 1.0))
+    throw std::invalid_argument("--threshold must be in [0, 1]");
+  const train::Split which = split == "test" ? train::Split::kTest
+                             : split == "validation"
+                                 ? train::Split::kValidation
+                                 : throw std::invalid_argument("--split " + split + " is unknown");
+  model::SetComputeThreads(1);
+  std::vector<train::InferenceModel> loaded;
+  for (const std::string& file : models) loaded.push_back(train::LoadModelForInference(file));
+  nlohmann::json report;
+  report["split"] = split;
+  report["threshold"] = threshold;
+  report["samples_per_level"] = samples;
+  std::vector<std::vector<Counts>> counts(models.size(), std::vector<Counts>(levels.size()));
+  for (std::size_t li = 0; li < levels.size(); ++li) {
+    train::DataOptions data;
+    data.occlusion_levels = {levels[li]};
+    const train::SampleSource source(which, data);
+    for (int i = 0; i < samples; ++i) {
+      const train::Example example = source.Get(i);
+      const Scene scene = source.SceneFor(i);
+      const Counts before = counts[0][li];
+      for (std::size_t m = 0; m < models.size(); ++m)
+        Score(loaded[m], example, scene, threshold, &counts[m][li]);
+      if (i < list) {
+        const Counts& after = counts[0][li];
+        std::int64_t far = 0, hidden = 0;
+        for (int p = 0; p < kNumPlaces; ++p) far += after.far_at[p] - before.far_at[p];
+        for (int k = 0; k < kNumKinds; ++k) hidden += after.hidden[k] - before.hidden[k];
+        const train::SampleDraw draw = train::DrawSample(which, i);
+        std::printf(
+            "sample %d: generated:random:%llu --seed %llu --occlusion-level %g  hidden %lld "
+            "positives %lld far %lld\n",
+            i, static_cast<unsigned long long>(draw.key),
+            static_cast<unsigned long long>(draw.observation_seed), levels[li],
+            static_cast<long long>(hidden),
+            static_cast<long long>(after.positives - before.positives),
+            static_cast<long long>(far));
+      }
+      if ((i + 1) % 100 == 0)
+        std::fprintf(stderr, "level %.2f: %d/%d\n", levels[li], i + 1, samples);
+    }
+  }
+  for (std::size_t m = 0; m < models.size(); ++m) {
+    nlohmann::json model_json;
+    model_json["file"] = models[m];
+    for (std::size_t li = 0; li < levels.size(); ++li) {
+      Print(models[m], levels[li], counts[m][li]);
+      nlohmann::json row = ToJson(counts[m][li]);
+      row["level"] = levels[li];
+      model_json["levels"].push_back(row);
+    }
+    report["models"].push_back(model_json);
+  }
+  WriteFileAtomically(out, report.dump(2) + "\n");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "positives_breakdown: " << e.what() << "\n";
+    return 1;
+  }
+}
