@@ -25,3 +25,12 @@ endif()
 add_executable(positives_breakdown positives_breakdown.cc)
 target_link_libraries(positives_breakdown PRIVATE occplan nlohmann_json::nlohmann_json
                       occplan_warnings)
+if(OCCPLAN_BUILD_TESTS)
+  # Two samples at two levels with the shipped checkpoints: the tool's positives must split
+  # into matched + duplicates + far exactly (it aborts otherwise) and its JSON is written.
+  add_test(NAME positives_breakdown_smoke
+           COMMAND positives_breakdown --model ${PROJECT_SOURCE_DIR}/models/matchinformer-small.pt
+                   --model ${PROJECT_SOURCE_DIR}/models/sceneinformer-small.pt --levels 0,1
+                   --samples 2 --out ${CMAKE_CURRENT_BINARY_DIR}/positives_breakdown_smoke.json)
+  set_tests_properties(positives_breakdown_smoke PROPERTIES TIMEOUT 120)
+endif()

@@ -13,6 +13,9 @@
 //    predicted position lies: inside a building (static obstacle), in a parking space, on a
 //    sidewalk, within 1.8 m of a lane centre, elsewhere; and by the distance to the nearest hidden
 //    agent.
+// It also bins every grid anchor by q and counts how often the training assignment
+// (train::HungarianMatch, or SceneInformer's label anchors) gives it a hidden agent, beside the
+// frequency a model at the minimum of its own weighted class loss would have at that q.
 // It prints one table per model and writes every count to FILE.json (atomically). `--list K`
 // also prints, for the first model, the first K samples' counts with the `occplan predict`
 // arguments that draw them.
@@ -35,6 +38,7 @@
 #include "occplan/scene/geometry.h"
 #include "occplan/train/checkpoint.h"
 #include "occplan/train/dataset.h"
+#include "occplan/train/losses.h"
 
 namespace {
 
@@ -49,6 +53,14 @@ enum Place { kBuilding, kParkingSpace, kSidewalk, kLane, kElsewhere, kNumPlaces 
 const char* PlaceName(int p) {
   static const char* names[] = {"building", "parking_space", "sidewalk", "lane", "elsewhere"};
   return names[p];
+}
+constexpr int kNumBins = 5;  // q in [0, 0.3], (0.3, 0.5], (0.5, 0.6], (0.6, 0.8], (0.8, 1]
+int BinOf(double q) {
+  return q <= 0.3 ? 0 : q <= 0.5 ? 1 : q <= 0.6 ? 2 : q <= 0.8 ? 3 : 4;
+}
+const char* BinName(int b) {
+  static const char* names[] = {"0-0.3", "0.3-0.5", "0.5-0.6", "0.6-0.8", "0.8-1"};
+  return names[b];
 }
 constexpr int kNumDistanceBins = 3;  // 2-4 m, 4-8 m, > 8 m
 const char* DistanceBinName(int b) {
@@ -77,6 +89,12 @@ struct Counts {
   std::int64_t far_on_past = 0;          // within 2 m of where some agent was in the last 1 s
   std::int64_t far_on_future = 0;        // within 2 m of where some agent will be in the next 8 s
   double probability_sum = 0.0;          // Σ q over the grid anchors
+  // Calibration against the training assignment (HungarianMatch for MatchInformer, the label
+  // anchors for SceneInformer): grid anchors by q bin, how many, how many the assignment gives a
+  // hidden agent, and Σ of the frequency a calibrated model of this loss would have at that q.
+  std::int64_t bin_anchors[kNumBins] = {}, bin_assigned[kNumBins] = {};
+  double bin_expected[kNumBins] = {};
+  std::int64_t lane_bin_anchors[kNumBins] = {}, lane_bin_assigned[kNumBins] = {};
 };
 
 /// A number of flag `flag`; throws std::invalid_argument naming the flag and the text.
@@ -133,6 +151,23 @@ void Score(const train::InferenceModel& model, const train::Example& example, co
   model::Informer network = model.network;
   const model::SceneBatch batch = model::CollateScenes({example.input});
   const model::ModelOutput out = network->forward(batch);
+  const model::TargetBatch targets = model::CollateTargets({example.targets});
+  const bool match = model.config.variant == model::Variant::kMatchInformer;
+  const torch::Tensor sigma =
+      match ? train::HungarianMatch(out, batch.anchor_mask, targets,
+                                    {model.config.lambda_pos, model.config.lambda_class})
+            : train::SceneInformerAssignment(batch.anchors, batch.anchor_mask, targets);
+  const auto assigned_to = sigma.accessor<std::int64_t, 2>();
+  // The frequency of "assigned" at which the weighted cross-entropy is minimised by q.
+  const auto expected_frequency = [&](double q) {
+    if (match) {
+      const double w = model.config.no_class_weight;
+      return w * q / (1.0 - q + w * q);
+    }
+    const double w_free = model.config.sceneinformer_class_weights[0];
+    const double w_occupied = model.config.sceneinformer_class_weights[1];
+    return w_free * q / (w_occupied * (1.0 - q) + w_free * q);
+  };
   const torch::Tensor q = out.OccupancyProbability().to(torch::kFloat64).contiguous();
   const torch::Tensor position = out.position.to(torch::kFloat64).contiguous();
   const auto occ = q.accessor<double, 2>();
@@ -146,6 +181,23 @@ void Score(const train::InferenceModel& model, const train::Example& example, co
     anchor_of_index[n] = static_cast<int>(anchors.size());
     anchors.push_back({{pos[0][n][0], pos[0][n][1]}, occ[0][n]});
     anchor_points.push_back({sample.anchors[n].x, sample.anchors[n].y});
+    const std::int64_t g = assigned_to[0][n];
+    const bool assigned_hidden = g >= 0 &&
+                                 g < static_cast<std::int64_t>(example.targets.agents.size()) &&
+                                 example.targets.agents[g].hidden;
+    const int bin = BinOf(occ[0][n]);
+    ++c->bin_anchors[bin];
+    c->bin_assigned[bin] += assigned_hidden;
+    c->bin_expected[bin] += expected_frequency(occ[0][n]);
+    const Vec2 e{pos[0][n][0], pos[0][n][1]};
+    const Vec2 in_scene{sample.ego_position.x + std::cos(sample.ego_heading) * e.x -
+                            std::sin(sample.ego_heading) * e.y,
+                        sample.ego_position.y + std::sin(sample.ego_heading) * e.x +
+                            std::cos(sample.ego_heading) * e.y};
+    if (bin >= 2 && PlaceOf(in_scene, scene) == kLane) {
+      ++c->lane_bin_anchors[bin];
+      c->lane_bin_assigned[bin] += assigned_hidden;
+    }
     c->probability_sum += occ[0][n];
   }
   c->grid_anchors += static_cast<std::int64_t>(anchors.size());
@@ -173,8 +225,11 @@ void Score(const train::InferenceModel& model, const train::Example& example, co
     }
   }
   const double cos_h = std::cos(sample.ego_heading), sin_h = std::sin(sample.ego_heading);
+  std::int64_t split_positives = 0;  // matched + duplicates + far: must give o.positives
   for (std::size_t a = 0; a < anchors.size(); ++a) {
-    if (!(anchors[a].probability > threshold) || matched_anchor[a]) continue;
+    if (!(anchors[a].probability > threshold)) continue;
+    ++split_positives;
+    if (matched_anchor[a]) continue;
     double nearest = std::numeric_limits<double>::infinity();
     int nearest_kind = -1;
     for (std::size_t g = 0; g < hidden.size(); ++g) {
@@ -212,6 +267,12 @@ void Score(const train::InferenceModel& model, const train::Example& example, co
     c->far_on_future += on_future;
     ++c->far_distance[nearest <= 4.0 ? 0 : nearest <= 8.0 ? 1 : 2];
   }
+  if (split_positives != o.positives) {
+    // Every matched anchor is a positive (eval/metrics.h), so the split must add up.
+    std::fprintf(stderr, "positives_breakdown: %lld positives split, MatchOccupancy counts %lld\n",
+                 static_cast<long long>(split_positives), static_cast<long long>(o.positives));
+    std::abort();
+  }
 }
 
 nlohmann::json ToJson(const Counts& c) {
@@ -230,6 +291,14 @@ nlohmann::json ToJson(const Counts& c) {
     j["far_distance"][DistanceBinName(b)] = c.far_distance[b];
   j["far_near_observed"] = c.far_near_observed;
   j["far_probability"] = {c.far_probability[0], c.far_probability[1], c.far_probability[2]};
+  for (int b = 0; b < kNumBins; ++b) {
+    nlohmann::json& bin = j["calibration"][BinName(b)];
+    bin["anchors"] = c.bin_anchors[b];
+    bin["assigned_hidden"] = c.bin_assigned[b];
+    bin["expected_assigned"] = c.bin_expected[b];
+    bin["lane_anchors"] = c.lane_bin_anchors[b];
+    bin["lane_assigned_hidden"] = c.lane_bin_assigned[b];
+  }
   j["far_on_past"] = c.far_on_past;
   j["far_on_future"] = c.far_on_future;
   j["far_offset"] = {c.far_offset[0], c.far_offset[1], c.far_offset[2]};
@@ -263,6 +332,19 @@ void Print(const std::string& name, double level, const Counts& c) {
       "offset <=1 %.2f 1-3 %.2f >3 %.2f\n",
       c.far_near_observed / h, c.far_probability[0] / h, c.far_probability[1] / h,
       c.far_probability[2] / h, c.far_offset[0] / h, c.far_offset[1] / h, c.far_offset[2] / h);
+  std::printf(
+      "  calibration (q bin: anchors, assigned a hidden agent, expected of a calibrated model):");
+  for (int b = 0; b < kNumBins; ++b)
+    std::printf(" %s: %lld %.3f %.3f", BinName(b), static_cast<long long>(c.bin_anchors[b]),
+                c.bin_anchors[b] ? static_cast<double>(c.bin_assigned[b]) / c.bin_anchors[b] : 0.0,
+                c.bin_anchors[b] ? c.bin_expected[b] / c.bin_anchors[b] : 0.0);
+  std::printf("\n  on lanes (q bin: anchors, assigned):");
+  for (int b = 2; b < kNumBins; ++b)
+    std::printf(" %s: %lld %.3f", BinName(b), static_cast<long long>(c.lane_bin_anchors[b]),
+                c.lane_bin_anchors[b]
+                    ? static_cast<double>(c.lane_bin_assigned[b]) / c.lane_bin_anchors[b]
+                    : 0.0);
+  std::printf("\n");
   std::printf("  far: on an agent's last 1 s %.2f, on an agent's next 8 s %.2f\n",
               c.far_on_past / h, c.far_on_future / h);
 }
