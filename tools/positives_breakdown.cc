@@ -25,7 +25,6 @@
 #include <cstdio>
 #include <iostream>
 #include <limits>
-#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
@@ -145,6 +144,12 @@ int PlaceOf(const Vec2& p, const Scene& scene) {
   return kElsewhere;
 }
 
+/// Ego frame → scene frame for a point [m], the inverse of SceneSample::ToEgoFrame.
+Vec2 ToSceneFrame(const model::SceneSample& sample, const Vec2& e) {
+  const double c = std::cos(sample.ego_heading), s = std::sin(sample.ego_heading);
+  return {sample.ego_position.x + c * e.x - s * e.y, sample.ego_position.y + s * e.x + c * e.y};
+}
+
 void Score(const train::InferenceModel& model, const train::Example& example, const Scene& scene,
            double threshold, Counts* c) {
   torch::NoGradGuard no_grad;
@@ -175,12 +180,20 @@ void Score(const train::InferenceModel& model, const train::Example& example, co
   const model::SceneSample& sample = example.input;
   std::vector<eval::OccupancyAnchor> anchors;
   std::vector<int> anchor_of_index(sample.anchors.size(), -1);
-  std::vector<Vec2> anchor_points;  // the grid anchors themselves [m], ego frame
+  std::vector<Vec2> anchor_points;       // the grid anchors themselves [m], ego frame
+  std::vector<Vec2> predicted_in_scene;  // their predicted positions [m], scene frame
+  std::vector<int> places;               // PlaceOf(predicted_in_scene), -1 until asked
+  const auto place_of = [&](std::size_t a) {
+    if (places[a] < 0) places[a] = PlaceOf(predicted_in_scene[a], scene);
+    return places[a];
+  };
   for (std::size_t n = 0; n < sample.anchors.size(); ++n) {
     if (!sample.anchors[n].is_grid) continue;
     anchor_of_index[n] = static_cast<int>(anchors.size());
     anchors.push_back({{pos[0][n][0], pos[0][n][1]}, occ[0][n]});
     anchor_points.push_back({sample.anchors[n].x, sample.anchors[n].y});
+    predicted_in_scene.push_back(ToSceneFrame(sample, anchors.back().predicted_position));
+    places.push_back(-1);
     const std::int64_t g = assigned_to[0][n];
     const bool assigned_hidden = g >= 0 &&
                                  g < static_cast<std::int64_t>(example.targets.agents.size()) &&
@@ -189,12 +202,7 @@ void Score(const train::InferenceModel& model, const train::Example& example, co
     ++c->bin_anchors[bin];
     c->bin_assigned[bin] += assigned_hidden;
     c->bin_expected[bin] += expected_frequency(occ[0][n]);
-    const Vec2 e{pos[0][n][0], pos[0][n][1]};
-    const Vec2 in_scene{sample.ego_position.x + std::cos(sample.ego_heading) * e.x -
-                            std::sin(sample.ego_heading) * e.y,
-                        sample.ego_position.y + std::sin(sample.ego_heading) * e.x +
-                            std::cos(sample.ego_heading) * e.y};
-    if (bin >= 2 && PlaceOf(in_scene, scene) == kLane) {
+    if (bin >= 2 && place_of(anchors.size() - 1) == kLane) {
       ++c->lane_bin_anchors[bin];
       c->lane_bin_assigned[bin] += assigned_hidden;
     }
@@ -224,7 +232,6 @@ void Score(const train::InferenceModel& model, const train::Example& example, co
       matched_anchor[o.match[g]] = true;
     }
   }
-  const double cos_h = std::cos(sample.ego_heading), sin_h = std::sin(sample.ego_heading);
   std::int64_t split_positives = 0;  // matched + duplicates + far: must give o.positives
   for (std::size_t a = 0; a < anchors.size(); ++a) {
     if (!(anchors[a].probability > threshold)) continue;
@@ -249,9 +256,8 @@ void Score(const train::InferenceModel& model, const train::Example& example, co
     for (const Vec2& seen : observed)
       nearest_observed = std::min(nearest_observed, Distance(e, seen));
     if (nearest_observed <= 3.0) ++c->far_near_observed;
-    const Vec2 in_scene{sample.ego_position.x + cos_h * e.x - sin_h * e.y,
-                        sample.ego_position.y + sin_h * e.x + cos_h * e.y};
-    ++c->far_at[PlaceOf(in_scene, scene)];
+    const Vec2& in_scene = predicted_in_scene[a];
+    ++c->far_at[place_of(a)];
     bool on_past = false, on_future = false;
     const int now = scene.current_index();
     for (std::size_t t = 0; t < scene.tracks().size(); ++t) {
