@@ -255,6 +255,55 @@ TEST_F(ModelTest, MemoryPositionEncodingChangesTheOutputButNotTheParameters) {
             1e-4);
 }
 
+TEST_F(ModelTest, AuxiliaryOutputsAreTheHeadsOnEachEarlierDecoderLayer) {
+  for (const Variant variant : {Variant::kMatchInformer, Variant::kSceneInformer}) {
+    SCOPED_TRACE(VariantName(variant));
+    ModelConfig config = TinyConfig(variant);
+    config.dropout = 0.0;  // training mode is then the same function as eval mode
+    config.decoder_layers = 3;
+    config.auxiliary_losses = true;
+    Informer deep(config);
+    const SceneBatch batch = MakeBatch({{3, 4, 5, 6}, {2, 3, 4, 5}}, 3, 4, 5, 6);
+    torch::NoGradGuard no_grad;
+    deep->train();
+    const ModelOutput trained = deep->forward(batch);
+    ASSERT_EQ(trained.auxiliary.size(), 2u);
+    for (const ModelOutput& layer : trained.auxiliary) {
+      EXPECT_EQ(layer.class_logits.sizes(), trained.class_logits.sizes());
+      EXPECT_EQ(layer.trajectories.sizes(), trained.trajectories.sizes());
+      EXPECT_TRUE(layer.auxiliary.empty());
+    }
+    deep->eval();
+    const ModelOutput evaluated = deep->forward(batch);
+    EXPECT_TRUE(evaluated.auxiliary.empty());  // inference never computes them
+    EXPECT_LT(MaxAbsDiff(evaluated.class_logits, trained.class_logits), 1e-6);
+    EXPECT_LT(MaxAbsDiff(evaluated.trajectories, trained.trajectories), 1e-5);
+
+    // The first auxiliary output is what a one-layer decoder with the same first layer (and
+    // the same heads) predicts, and the second differs from both its neighbours.
+    ModelConfig one_layer_config = config;
+    one_layer_config.decoder_layers = 1;
+    Informer shallow(one_layer_config);
+    const auto deep_parameters = deep->named_parameters();
+    for (auto& p : shallow->named_parameters()) p.value().copy_(deep_parameters[p.key()]);
+    shallow->eval();
+    const ModelOutput first = shallow->forward(batch);
+    EXPECT_LT(MaxAbsDiff(first.class_logits, trained.auxiliary[0].class_logits), 1e-6);
+    EXPECT_LT(MaxAbsDiff(first.position, trained.auxiliary[0].position), 1e-6);
+    EXPECT_LT(MaxAbsDiff(first.trajectories, trained.auxiliary[0].trajectories), 1e-5);
+    EXPECT_LT(MaxAbsDiff(first.mode_logits, trained.auxiliary[0].mode_logits), 1e-6);
+    EXPECT_GT(MaxAbsDiff(trained.auxiliary[1].class_logits, trained.auxiliary[0].class_logits),
+              1e-4);
+    EXPECT_GT(MaxAbsDiff(trained.auxiliary[1].class_logits, trained.class_logits), 1e-4);
+
+    // Without the setting, training mode computes none either.
+    config.auxiliary_losses = false;
+    Informer plain(config);
+    plain->train();
+    EXPECT_TRUE(plain->forward(batch).auxiliary.empty());
+  }
+}
+
 TEST_F(ModelTest, PaddingRegressionCatchesAMissingMask) {
   // The padding test above must be able to fail: with the agent mask claiming a padded slot is
   // real, the garbage reaches the outputs.
@@ -351,6 +400,7 @@ TEST(ModelConfigTest, YamlRoundTripIsExact) {
   c.heading_decoupling = false;
   c.trajectory_loss = false;
   c.lambda_class = 1.0 / 3.0;
+  c.auxiliary_losses = true;
   c.no_class_weight = 1e-7;
   c.sceneinformer_class_weights = {0.5, 123.25};
   c.train.seed = 18446744073709551615ull;

@@ -211,6 +211,41 @@ TEST_F(TrainerTest, FineTuneStartsFromTheCheckpointsWeightsOnNewSamplesWithItsOw
   EXPECT_THROW(Train(both), std::invalid_argument);
 }
 
+TEST_F(TrainerTest, AuxiliaryLossesAddEachEarlierLayersLossOnItsOwnMatching) {
+  for (const model::Variant variant :
+       {model::Variant::kMatchInformer, model::Variant::kSceneInformer}) {
+    SCOPED_TRACE(model::VariantName(variant));
+    model::ModelConfig config = TinyConfig();
+    config.variant = variant;
+    config.dropout = 0.0;
+    config.decoder_layers = 3;
+    config.auxiliary_losses = true;
+    torch::manual_seed(5);
+    model::Informer network(config);
+    network->train();
+    const SampleSource source(Split::kTrain, TinyData());
+    const Batch batch = MakeBatch(source, 0, 4, 1);
+    torch::NoGradGuard no_grad;
+    const model::ModelOutput output = network->forward(batch.input);
+    ASSERT_EQ(output.auxiliary.size(), 2u);
+    const LossValues all = ToValues(ComputeLoss(config, output, batch.input, batch.targets));
+
+    model::ModelOutput last = output;
+    last.auxiliary.clear();
+    const LossValues last_only = ToValues(ComputeLoss(config, last, batch.input, batch.targets));
+    double sum = last_only.total;
+    for (const model::ModelOutput& layer : output.auxiliary) {
+      sum += ToValues(ComputeLoss(config, layer, batch.input, batch.targets)).total;
+    }
+    EXPECT_NEAR(all.total, sum, 1e-5 * std::max(1.0, std::fabs(sum)));
+    EXPECT_GT(all.total - last_only.total, 1e-3);  // the auxiliary terms are really added
+    // The reported terms are the last layer's.
+    EXPECT_EQ(all.classification, last_only.classification);
+    EXPECT_EQ(all.position, last_only.position);
+    EXPECT_EQ(all.trajectory, last_only.trajectory);
+  }
+}
+
 TEST_F(TrainerTest, CheckpointRoundTripRestoresWeightsOptimizerAndProgress) {
   const model::ModelConfig config = TinyConfig();
   const SampleSource source(Split::kTrain, TinyData());

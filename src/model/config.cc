@@ -95,6 +95,7 @@ void VisitModelFields(F&& f, Config&... c) {
   f("trajectory_loss", c.trajectory_loss...);
   f("lambda_pos", c.lambda_pos...);
   f("lambda_class", c.lambda_class...);
+  f("auxiliary_losses", c.auxiliary_losses...);
   f("omega_class", c.omega_class...);
   f("omega_pos", c.omega_pos...);
   f("omega_traj", c.omega_traj...);
@@ -311,6 +312,7 @@ void CopyLossSettings(const ModelConfig& from, ModelConfig* to) {
   to->trajectory_loss = from.trajectory_loss;
   to->lambda_pos = from.lambda_pos;
   to->lambda_class = from.lambda_class;
+  to->auxiliary_losses = from.auxiliary_losses;
   to->omega_class = from.omega_class;
   to->omega_pos = from.omega_pos;
   to->omega_traj = from.omega_traj;

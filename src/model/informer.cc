@@ -235,21 +235,35 @@ ModelOutput InformerImpl::forward(const SceneBatch& b) {
   CheckBatch(b, anchor_mlp_->parameters().front().scalar_type());
   const int64_t batch = b.anchors.size(0);
   const int64_t anchors_n = b.anchors.size(1);
-  const int64_t modes = config_.num_modes;
   const auto [memory, memory_padding] = EncodeScene(b);
 
   const torch::Tensor anchors = ZeroWhereNot(b.anchors, b.anchor_mask);  // [B, N, 2]
   const torch::Tensor queries = ZeroWhereNot(anchor_mlp_->forward(anchors), b.anchor_mask);
-  torch::Tensor decoded;
   if (anchors_n == 0) {
-    decoded = torch::zeros({batch, 0, config_.d_model}, queries.options());
-  } else {
-    const torch::Tensor anchor_padding = MaskOrNone(GuardFullyMasked(b.anchor_mask.logical_not()));
-    decoded = decoder_
-                  ->forward(queries.transpose(0, 1), memory.transpose(0, 1), /*tgt_mask=*/{},
-                            /*memory_mask=*/{}, anchor_padding, memory_padding)
-                  .transpose(0, 1);
+    return Heads(torch::zeros({batch, 0, config_.d_model}, queries.options()), anchors);
   }
+  // The decoder's layers one by one (what TransformerDecoder::forward does, with no final norm),
+  // so that the auxiliary losses can read every layer's tokens.
+  const torch::Tensor anchor_padding = MaskOrNone(GuardFullyMasked(b.anchor_mask.logical_not()));
+  const bool auxiliary = is_training() && config_.auxiliary_losses;
+  const torch::Tensor memory_t = memory.transpose(0, 1);
+  torch::Tensor x = queries.transpose(0, 1);  // [N, B, D]
+  std::vector<ModelOutput> earlier;
+  const std::size_t layers = decoder_->layers->size();
+  for (std::size_t i = 0; i < layers; ++i) {
+    x = decoder_->layers[i]->as<torch::nn::TransformerDecoderLayer>()->forward(
+        x, memory_t, /*tgt_mask=*/{}, /*memory_mask=*/{}, anchor_padding, memory_padding);
+    if (auxiliary && i + 1 < layers) earlier.push_back(Heads(x.transpose(0, 1), anchors));
+  }
+  ModelOutput out = Heads(x.transpose(0, 1), anchors);
+  out.auxiliary = std::move(earlier);
+  return out;
+}
+
+ModelOutput InformerImpl::Heads(const torch::Tensor& decoded, const torch::Tensor& anchors) {
+  const int64_t batch = decoded.size(0);
+  const int64_t anchors_n = decoded.size(1);
+  const int64_t modes = config_.num_modes;
   const torch::Tensor tokens = token_mlp_->forward(decoded);  // [B, N, token]
 
   ModelOutput out;

@@ -175,6 +175,37 @@ LossValues ValuesFrom(const torch::Tensor& t) {
   return v;
 }
 
+/// The loss of `output` (its own matching or labels) and, with ModelConfig::auxiliary_losses, of
+/// each earlier decoder layer's output (`output.auxiliary`, each matched on its own, as DETR
+/// does): the terms are the last layer's, `total` is summed over the layers. `normalize(local)`
+/// turns one layer's own counts into the ones its loss divides by (nullopt: its own).
+template <typename Normalize>
+LossTerms LossOverLayers(const model::ModelConfig& config, const model::ModelOutput& output,
+                         const model::SceneBatch& input, const model::TargetBatch& targets,
+                         Normalize normalize) {
+  const auto one_layer = [&](const model::ModelOutput& layer) {
+    if (config.variant == model::Variant::kMatchInformer) {
+      const MatchInformerLossOptions options = MatchLossOptions(config);
+      const torch::Tensor sigma =
+          HungarianMatch(layer, input.anchor_mask, targets, options.matching);
+      const std::optional<LossNormalizers> n =
+          normalize(MatchInformerLossNormalizers(input.anchor_mask, targets, sigma, options));
+      return MatchInformerLoss(layer, input.anchor_mask, targets, sigma, options,
+                               n ? &*n : nullptr);
+    }
+    const SceneInformerLossOptions options = SceneLossOptions(config);
+    const torch::Tensor sigma = SceneInformerAssignment(input.anchors, input.anchor_mask, targets);
+    const std::optional<LossNormalizers> n =
+        normalize(SceneInformerLossNormalizers(input.anchor_mask, targets, sigma, options));
+    return SceneInformerLoss(layer, input.anchor_mask, targets, sigma, options, n ? &*n : nullptr);
+  };
+  LossTerms terms = one_layer(output);
+  for (const model::ModelOutput& layer : output.auxiliary) {
+    terms.total = terms.total + one_layer(layer).total;
+  }
+  return terms;
+}
+
 /// The loss of this rank's share of the global batch: the normalising counts (class weight,
 /// paired anchors, paired anchors with a future) are summed over the ranks first, and every
 /// term is scaled by the world size, so the mean over the ranks of these losses (and of their
@@ -193,19 +224,9 @@ LossTerms ComputeLossInGroup(const model::ModelConfig& config, const model::Mode
     global.scale = static_cast<double>(group.world_size());
     return global;
   };
-  if (config.variant == model::Variant::kMatchInformer) {
-    const MatchInformerLossOptions options = MatchLossOptions(config);
-    const torch::Tensor sigma =
-        HungarianMatch(output, input.anchor_mask, targets, options.matching);
-    const LossNormalizers global =
-        reduce(MatchInformerLossNormalizers(input.anchor_mask, targets, sigma, options));
-    return MatchInformerLoss(output, input.anchor_mask, targets, sigma, options, &global);
-  }
-  const SceneInformerLossOptions options = SceneLossOptions(config);
-  const torch::Tensor sigma = SceneInformerAssignment(input.anchors, input.anchor_mask, targets);
-  const LossNormalizers global =
-      reduce(SceneInformerLossNormalizers(input.anchor_mask, targets, sigma, options));
-  return SceneInformerLoss(output, input.anchor_mask, targets, sigma, options, &global);
+  return LossOverLayers(config, output, input, targets, [&](const LossNormalizers& local) {
+    return std::optional<LossNormalizers>(reduce(local));
+  });
 }
 
 /// Points torch's CPU generator (dropout) at a stream of its own for this step and rank, so
@@ -449,15 +470,9 @@ double LearningRate(const model::TrainConfig& schedule, std::int64_t total_steps
 
 LossTerms ComputeLoss(const model::ModelConfig& config, const model::ModelOutput& output,
                       const model::SceneBatch& input, const model::TargetBatch& targets) {
-  if (config.variant == model::Variant::kMatchInformer) {
-    const MatchInformerLossOptions options = MatchLossOptions(config);
-    const torch::Tensor sigma =
-        HungarianMatch(output, input.anchor_mask, targets, options.matching);
-    return MatchInformerLoss(output, input.anchor_mask, targets, sigma, options);
-  }
-  const SceneInformerLossOptions options = SceneLossOptions(config);
-  const torch::Tensor sigma = SceneInformerAssignment(input.anchors, input.anchor_mask, targets);
-  return SceneInformerLoss(output, input.anchor_mask, targets, sigma, options);
+  return LossOverLayers(config, output, input, targets, [](const LossNormalizers&) {
+    return std::optional<LossNormalizers>();
+  });
 }
 
 torch::optim::AdamW MakeOptimizer(const model::ModelConfig& config, model::Informer& model) {

@@ -70,6 +70,10 @@ struct ModelOutput {
   /// [B, N, M, kFutureSteps, 2] trajectory modes as absolute positions in the ego frame.
   torch::Tensor trajectories;
   torch::Tensor mode_logits;  ///< [B, N, M].
+  /// The same heads on the tokens of each earlier decoder layer (layer 1 first; decoder_layers
+  /// − 1 entries), for ModelConfig::auxiliary_losses. Filled only in training mode with that
+  /// setting on; empty otherwise (inference never computes them). Their own `auxiliary` is empty.
+  std::vector<ModelOutput> auxiliary;
 
   /// [B, N] probability that the anchor holds an agent (1 − p(no-class), or p(occupied)).
   torch::Tensor OccupancyProbability() const;

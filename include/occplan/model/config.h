@@ -117,6 +117,13 @@ struct ModelConfig {
   /// lambda_pos = 1 this is the distance [m] a fully confident prediction may sit from an agent
   /// and still beat an unconfident one on it (the paper's Fig. 3 shows 1 and 3).
   double lambda_class = 3.0;
+  /// true: DETR's auxiliary decoding losses. The heads (shared weights) also read the tokens of
+  /// every earlier decoder layer, each of those outputs gets its own Hungarian matching and the
+  /// same loss, and the losses are summed (training only; inference reads the last layer). It
+  /// trains every layer to predict, so each later layer can refine its predecessor's set and
+  /// drop its duplicates through self-attention. false: the last layer alone is trained (the
+  /// paper's text names no auxiliary losses; docs/model.md). Needs decoder_layers >= 2 to act.
+  bool auxiliary_losses = false;
   double omega_class = 1.0;  ///< Weight ω1 of the class cross-entropy in eq. 8 (>= 0).
   double omega_pos = 1.0;  ///< Weight ω2 of the positional loss (MSE + 1 − cos) in eq. 8 (>= 0).
   double omega_traj = 1.0;  ///< Weight ω3 of the trajectory loss (mode CE + WTA MSE) (>= 0).
@@ -138,8 +145,9 @@ struct ModelConfig {
 /// Throws std::invalid_argument naming the first field that breaks its rule and its value.
 void ValidateModelConfig(const ModelConfig& config);
 
-/// Copies the loss and matching settings (trajectory_loss, lambda_pos, lambda_class, the
-/// omegas, no_class_weight, sceneinformer_class_weights) of `from` into `to`: the settings a
+/// Copies the loss and matching settings (trajectory_loss, lambda_pos, lambda_class,
+/// auxiliary_losses, the omegas, no_class_weight, sceneinformer_class_weights) of `from` into
+/// `to`: the settings a
 /// fine-tune may change while keeping the network (TrainOptions::init_from).
 void CopyLossSettings(const ModelConfig& from, ModelConfig* to);
 

@@ -71,6 +71,10 @@ class InformerImpl : public torch::nn::Module {
   /// padding, LibTorch's convention), S = A + P.
   std::pair<torch::Tensor, torch::Tensor> EncodeScene(const SceneBatch& batch);
 
+  /// The token MLP and the heads on decoded anchor tokens [B, N, D] (anchors [B, N, 2], padding
+  /// zeroed): every ModelOutput field but `auxiliary`.
+  ModelOutput Heads(const torch::Tensor& decoded, const torch::Tensor& anchors);
+
   ModelConfig config_;
   std::vector<Mlp> agent_mlps_;  ///< One per type: vehicle, pedestrian, cyclist.
   Mlp polyline_point_mlp_{nullptr};

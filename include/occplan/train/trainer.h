@@ -129,7 +129,9 @@ double LearningRate(const model::TrainConfig& schedule, std::int64_t total_steps
                     std::int64_t steps_done);
 
 /// The loss of `output` for `batch` under `config` (Hungarian matching + MatchInformer loss,
-/// or label anchors + SceneInformer loss).
+/// or label anchors + SceneInformer loss). With auxiliary outputs (ModelConfig::
+/// auxiliary_losses, training mode) each gets the same loss on its own matching and `total` is
+/// the sum over the layers; the other terms are the last layer's.
 LossTerms ComputeLoss(const model::ModelConfig& config, const model::ModelOutput& output,
                       const model::SceneBatch& input, const model::TargetBatch& targets);
 
