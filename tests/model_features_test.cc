@@ -467,6 +467,25 @@ TEST_F(ModelFeaturesTest, EgoFrameMakesTheSampleInvariantToMovingTheWholeScene) 
   }
 }
 
+TEST_F(ModelFeaturesTest, SceneFrameIsTheInverseOfTheEgoFrame) {
+  SceneSample sample;
+  sample.ego_position = {12.5, -3.25};
+  sample.ego_heading = 2.9;
+  const EgoToScene frame = sample.SceneFrame();
+  for (const Vec2 p : {Vec2{0.0, 0.0}, Vec2{40.0, -7.5}, Vec2{-3.0, 18.0}}) {
+    const Vec2 back = frame.Point(sample.ToEgoFrame(p));
+    EXPECT_NEAR(back.x, p.x, 1e-12);
+    EXPECT_NEAR(back.y, p.y, 1e-12);
+  }
+  // The ego frame's origin and +x axis land on the ego's pose.
+  EXPECT_NEAR(frame.Point({0.0, 0.0}).x, 12.5, 1e-12);
+  const Vec2 ahead = frame.Point({1.0, 0.0});
+  EXPECT_NEAR(std::atan2(ahead.y + 3.25, ahead.x - 12.5), 2.9, 1e-12);
+  // Headings add the ego's and wrap: 2.9 + 0.5 leaves (−π, π].
+  EXPECT_NEAR(frame.Heading(0.5), 2.9 + 0.5 - 2.0 * M_PI, 1e-12);
+  EXPECT_NEAR(frame.Heading(0.0), 2.9, 1e-12);
+}
+
 // ---- Targets.
 
 TEST_F(ModelFeaturesTest, TargetsSplitHiddenAndObservedWithTheirLabelAnchors) {

@@ -144,12 +144,6 @@ int PlaceOf(const Vec2& p, const Scene& scene) {
   return kElsewhere;
 }
 
-/// Ego frame → scene frame for a point [m], the inverse of SceneSample::ToEgoFrame.
-Vec2 ToSceneFrame(const model::SceneSample& sample, const Vec2& e) {
-  const double c = std::cos(sample.ego_heading), s = std::sin(sample.ego_heading);
-  return {sample.ego_position.x + c * e.x - s * e.y, sample.ego_position.y + s * e.x + c * e.y};
-}
-
 void Score(const train::InferenceModel& model, const train::Example& example, const Scene& scene,
            double threshold, Counts* c) {
   torch::NoGradGuard no_grad;
@@ -178,6 +172,7 @@ void Score(const train::InferenceModel& model, const train::Example& example, co
   const auto occ = q.accessor<double, 2>();
   const auto pos = position.accessor<double, 3>();
   const model::SceneSample& sample = example.input;
+  const model::EgoToScene to_scene = sample.SceneFrame();
   std::vector<eval::OccupancyAnchor> anchors;
   std::vector<int> anchor_of_index(sample.anchors.size(), -1);
   std::vector<Vec2> anchor_points;       // the grid anchors themselves [m], ego frame
@@ -192,7 +187,7 @@ void Score(const train::InferenceModel& model, const train::Example& example, co
     anchor_of_index[n] = static_cast<int>(anchors.size());
     anchors.push_back({{pos[0][n][0], pos[0][n][1]}, occ[0][n]});
     anchor_points.push_back({sample.anchors[n].x, sample.anchors[n].y});
-    predicted_in_scene.push_back(ToSceneFrame(sample, anchors.back().predicted_position));
+    predicted_in_scene.push_back(to_scene.Point(anchors.back().predicted_position));
     places.push_back(-1);
     const std::int64_t g = assigned_to[0][n];
     const bool assigned_hidden = g >= 0 &&

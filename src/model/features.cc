@@ -350,6 +350,20 @@ void ValidateFeatureOptions(const FeatureOptions& o) {
   if (o.max_anchors < 0) BadOption("max_anchors", ValueText(o.max_anchors), "must be >= 0");
 }
 
+EgoToScene::EgoToScene(const Vec2& ego_position, double ego_heading)
+    : origin(ego_position),
+      heading(ego_heading),
+      cos_h(std::cos(ego_heading)),
+      sin_h(std::sin(ego_heading)) {}
+
+Vec2 EgoToScene::Point(const Vec2& e) const {
+  return {origin.x + cos_h * e.x - sin_h * e.y, origin.y + sin_h * e.x + cos_h * e.y};
+}
+
+double EgoToScene::Heading(double ego_heading_rad) const {
+  return WrapAngle(ego_heading_rad + heading);
+}
+
 Vec2 SceneSample::ToEgoFrame(const Vec2& scene_point) const {
   return EgoFrame(ego_position, ego_heading).Point(scene_point);
 }

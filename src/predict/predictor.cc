@@ -7,20 +7,6 @@
 #include "occplan/train/checkpoint.h"
 
 namespace occplan {
-namespace {
-
-/// Ego frame → scene frame for points: p = R(h0) p' + p0.
-struct SceneFrame {
-  Vec2 origin;
-  double heading = 0.0;
-  double c = 1.0, s = 0.0;
-  SceneFrame(const Vec2& o, double h) : origin(o), heading(h), c(std::cos(h)), s(std::sin(h)) {}
-  Vec2 Point(double x, double y) const {
-    return {origin.x + c * x - s * y, origin.y + s * x + c * y};
-  }
-};
-
-}  // namespace
 
 LearnedPredictor::LearnedPredictor(const LearnedPredictorOptions& options) : options_(options) {
   model::ValidateFeatureOptions(options_.features);
@@ -57,7 +43,7 @@ Prediction LearnedPredictor::Predict(const Scene& scene, const Observation& obse
   const int num_modes = static_cast<int>(mode_p.size(1));
   const int num_steps = static_cast<int>(trajectories.size(2));
 
-  const SceneFrame frame(sample.ego_position, sample.ego_heading);
+  const model::EgoToScene frame = sample.SceneFrame();
   Prediction prediction;
   prediction.model = name();
   prediction.scenario_id = scene.scenario_id();
@@ -66,7 +52,7 @@ Prediction LearnedPredictor::Predict(const Scene& scene, const Observation& obse
   for (int n = 0; n < static_cast<int>(sample.anchors.size()); ++n) {
     const model::SampleAnchor& a = sample.anchors[n];
     AnchorPrediction p;
-    p.anchor = frame.Point(a.x, a.y);
+    p.anchor = frame.Point({a.x, a.y});
     p.is_grid = a.is_grid;
     p.observation_index = a.observation_index;
     p.track_index = a.track_index;
@@ -76,8 +62,8 @@ Prediction LearnedPredictor::Predict(const Scene& scene, const Observation& obse
       p.class_given_occupied =
           std::array<double, 3>{cls[n][0] / occupied, cls[n][1] / occupied, cls[n][2] / occupied};
       p.has_pose = true;
-      p.position = frame.Point(pos[n][0], pos[n][1]);
-      p.heading = WrapAngle(std::atan2(head[n][1], head[n][0]) + frame.heading);
+      p.position = frame.Point({pos[n][0], pos[n][1]});
+      p.heading = frame.Heading(std::atan2(head[n][1], head[n][0]));
     } else {
       p.position = p.anchor;
     }
@@ -86,7 +72,7 @@ Prediction LearnedPredictor::Predict(const Scene& scene, const Observation& obse
       mode.probability = modes[n][m];
       mode.points.reserve(num_steps);
       for (int t = 0; t < num_steps; ++t)
-        mode.points.push_back(frame.Point(traj[n][m][t][0], traj[n][m][t][1]));
+        mode.points.push_back(frame.Point({traj[n][m][t][0], traj[n][m][t][1]}));
       p.modes.push_back(std::move(mode));
     }
     std::stable_sort(p.modes.begin(), p.modes.end(),

@@ -122,6 +122,18 @@ struct SampleAnchor {
   int track_index = -1;        ///< Observed-agent anchors: the agent's track index; else -1.
 };
 
+/// Ego frame → scene frame for points and headings, the inverse of SceneSample::ToEgoFrame:
+/// p = R(ego_heading) p' + ego_position. Cos and sin are taken once, for loops over many points.
+struct EgoToScene {
+  EgoToScene(const Vec2& ego_position, double ego_heading);
+  Vec2 Point(const Vec2& ego_point) const;       ///< [m], ego frame → scene frame.
+  double Heading(double ego_heading_rad) const;  ///< [rad], wrapped to (−π, π].
+
+  Vec2 origin;               ///< The ego frame's origin in the scene frame [m].
+  double heading = 0.0;      ///< The ego frame's +x direction in the scene frame [rad].
+  double cos_h = 1.0, sin_h = 0.0;
+};
+
 /// The model input of one sample, unpadded, plus the frame change that produced it.
 struct SceneSample {
   /// Ego pose at the current step in the scene frame: the ego frame's origin [m] and +x
@@ -134,6 +146,8 @@ struct SceneSample {
 
   /// Scene frame → ego frame for a point [m].
   Vec2 ToEgoFrame(const Vec2& scene_point) const;
+  /// The way back, ego frame → scene frame (the model's outputs are in the ego frame).
+  EgoToScene SceneFrame() const { return EgoToScene(ego_position, ego_heading); }
   /// Index into `anchors` of Observation::anchors[observation_index]; -1 when not kept.
   int AnchorOf(int observation_index) const;
 };
