@@ -22,7 +22,7 @@ heading_decoupling: false
 trajectory_loss: true
 lambda_pos: 1.0
 lambda_class: 3.0
-omega_class: 1.0
+omega_class: 10.0  # as matchinformer-small.yaml
 omega_pos: 1.0
 omega_traj: 1.0
 no_class_weight: 0.1

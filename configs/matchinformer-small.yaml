@@ -22,7 +22,12 @@ heading_decoupling: true
 trajectory_loss: true
 lambda_pos: 1.0
 lambda_class: 3.0
-omega_class: 1.0
+# The class cross-entropy is a weighted mean here (docs/training.md), where the paper's eq. 8 sums it
+# over all anchors against trajectory terms summed over the matched ones; at 1.0 the trajectory
+# terms dominated every clipped step and the model stayed overconfident on duplicate anchors.
+# 10 (chosen before its run; docs/results.md, "The class term's weight"): MCC@2m up by a quarter,
+# positives per hidden agent down by a third.
+omega_class: 10.0
 omega_pos: 1.0
 omega_traj: 1.0
 no_class_weight: 0.1

@@ -528,6 +528,11 @@ TEST_F(ModelTest, SmallPresetsShareWidthAndDepthAndDifferOnlyInVariant) {
   EXPECT_EQ(scene.variant, Variant::kSceneInformer);
   EXPECT_EQ(match.num_modes, 6);
   scene.variant = Variant::kMatchInformer;
+  // The class term's weight is MatchInformer's own (SceneInformer's loss has none; docs/results.md,
+  // "The class term's weight").
+  EXPECT_EQ(match.omega_class, 10.0);
+  EXPECT_EQ(scene.omega_class, 1.0);
+  scene.omega_class = match.omega_class;
   EXPECT_EQ(scene, match);
   ModelConfig no_traj = LoadModelConfigYaml(ConfigPath("matchinformer-small-no-traj.yaml"));
   EXPECT_FALSE(no_traj.trajectory_loss);

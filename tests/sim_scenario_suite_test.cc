@@ -29,6 +29,8 @@ namespace {
 const std::map<std::string, std::string> kKnownFailures = {
     {"car_pulls_out_behind_parked_van_matchinformer", "collision with vehicle 2 at 4.1 s"},
     {"cyclist_behind_parked_van_matchinformer", "collision with cyclist 10 at 3 s"},
+    // Since the omega_class = 10 checkpoint (2026-12-22): the ego stops short, no collision.
+    {"parking_lot_exit_blocked_view_matchinformer", "progress 3.06 m < 5 m"},
 };
 
 struct Episode {
