@@ -470,9 +470,8 @@ double LearningRate(const model::TrainConfig& schedule, std::int64_t total_steps
 
 LossTerms ComputeLoss(const model::ModelConfig& config, const model::ModelOutput& output,
                       const model::SceneBatch& input, const model::TargetBatch& targets) {
-  return LossOverLayers(config, output, input, targets, [](const LossNormalizers&) {
-    return std::optional<LossNormalizers>();
-  });
+  return LossOverLayers(config, output, input, targets,
+                        [](const LossNormalizers&) { return std::optional<LossNormalizers>(); });
 }
 
 torch::optim::AdamW MakeOptimizer(const model::ModelConfig& config, model::Informer& model) {

@@ -129,8 +129,8 @@ struct EgoToScene {
   Vec2 Point(const Vec2& ego_point) const;       ///< [m], ego frame → scene frame.
   double Heading(double ego_heading_rad) const;  ///< [rad], wrapped to (−π, π].
 
-  Vec2 origin;               ///< The ego frame's origin in the scene frame [m].
-  double heading = 0.0;      ///< The ego frame's +x direction in the scene frame [rad].
+  Vec2 origin;           ///< The ego frame's origin in the scene frame [m].
+  double heading = 0.0;  ///< The ego frame's +x direction in the scene frame [rad].
   double cos_h = 1.0, sin_h = 0.0;
 };
 
