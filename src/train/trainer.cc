@@ -176,32 +176,41 @@ LossValues ValuesFrom(const torch::Tensor& t) {
 }
 
 /// The loss of `output` (its own matching or labels) and, with ModelConfig::auxiliary_losses, of
-/// each earlier decoder layer's output (`output.auxiliary`, each matched on its own, as DETR
-/// does): the terms are the last layer's, `total` is summed over the layers. `normalize(local)`
-/// turns one layer's own counts into the ones its loss divides by (nullopt: its own).
+/// each earlier decoder layer's output (`output.auxiliary`): the terms are the last layer's,
+/// `total` is summed over the layers. MatchInformer matches each layer on its own, as DETR does;
+/// SceneInformer's labels do not depend on the outputs, so every layer shares one assignment and
+/// one set of counts. `normalize(local)` turns an assignment's own counts into the ones the loss
+/// divides by (nullopt: its own).
 template <typename Normalize>
 LossTerms LossOverLayers(const model::ModelConfig& config, const model::ModelOutput& output,
                          const model::SceneBatch& input, const model::TargetBatch& targets,
                          Normalize normalize) {
-  const auto one_layer = [&](const model::ModelOutput& layer) {
-    if (config.variant == model::Variant::kMatchInformer) {
-      const MatchInformerLossOptions options = MatchLossOptions(config);
+  LossTerms terms;
+  if (config.variant == model::Variant::kMatchInformer) {
+    const MatchInformerLossOptions options = MatchLossOptions(config);
+    const auto one_layer = [&](const model::ModelOutput& layer) {
       const torch::Tensor sigma =
           HungarianMatch(layer, input.anchor_mask, targets, options.matching);
       const std::optional<LossNormalizers> n =
           normalize(MatchInformerLossNormalizers(input.anchor_mask, targets, sigma, options));
       return MatchInformerLoss(layer, input.anchor_mask, targets, sigma, options,
                                n ? &*n : nullptr);
-    }
-    const SceneInformerLossOptions options = SceneLossOptions(config);
-    const torch::Tensor sigma = SceneInformerAssignment(input.anchors, input.anchor_mask, targets);
-    const std::optional<LossNormalizers> n =
-        normalize(SceneInformerLossNormalizers(input.anchor_mask, targets, sigma, options));
-    return SceneInformerLoss(layer, input.anchor_mask, targets, sigma, options, n ? &*n : nullptr);
-  };
-  LossTerms terms = one_layer(output);
+    };
+    terms = one_layer(output);
+    for (const model::ModelOutput& layer : output.auxiliary)
+      terms.total = terms.total + one_layer(layer).total;
+    return terms;
+  }
+  const SceneInformerLossOptions options = SceneLossOptions(config);
+  const torch::Tensor sigma = SceneInformerAssignment(input.anchors, input.anchor_mask, targets);
+  const std::optional<LossNormalizers> n =
+      normalize(SceneInformerLossNormalizers(input.anchor_mask, targets, sigma, options));
+  const LossNormalizers* normalizers = n ? &*n : nullptr;
+  terms = SceneInformerLoss(output, input.anchor_mask, targets, sigma, options, normalizers);
   for (const model::ModelOutput& layer : output.auxiliary) {
-    terms.total = terms.total + one_layer(layer).total;
+    terms.total = terms.total +
+                  SceneInformerLoss(layer, input.anchor_mask, targets, sigma, options, normalizers)
+                      .total;
   }
   return terms;
 }

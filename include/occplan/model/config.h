@@ -147,8 +147,7 @@ void ValidateModelConfig(const ModelConfig& config);
 
 /// Copies the loss and matching settings (trajectory_loss, lambda_pos, lambda_class,
 /// auxiliary_losses, the omegas, no_class_weight, sceneinformer_class_weights) of `from` into
-/// `to`: the settings a
-/// fine-tune may change while keeping the network (TrainOptions::init_from).
+/// `to`: the settings a fine-tune may change while keeping the network (TrainOptions::init_from).
 void CopyLossSettings(const ModelConfig& from, ModelConfig* to);
 
 /// Parses YAML text (keys as the field names above; `train:` a nested mapping; `variant:`
