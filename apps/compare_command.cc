@@ -83,25 +83,29 @@ std::vector<sim::ComparisonScene> LoadScenarioScenes(const std::vector<std::stri
 
 std::string MarkdownTable(const std::vector<sim::ComparisonRow>& rows, bool with_scenario) {
   std::string md = with_scenario ? "| scenario " : "";
-  md += "| predictor | episodes | collision rate | mean progress [m] | time to goal [s] | min "
-        "clearance, mean / least [m] | planning [ms] median / p95 | prediction [ms] median | "
-        "hypotheses (hidden) mean / p95 | trajectories mean | collision objects mean / p95 | "
-        "collision checks mean / p95 | fallback rate | expectations met |\n";
+  md +=
+      "| predictor | episodes | collision rate | mean progress [m] | time to goal [s] | min "
+      "clearance, mean / least [m] | planning [ms] median / p95 | world build / sampling / "
+      "refinement [ms] median | refiner iterations mean | prediction [ms] median | "
+      "hypotheses (hidden) mean / p95 | trajectories mean | collision objects mean / p95 | "
+      "collision checks mean / p95 | fallback rate | expectations met |\n";
   md += with_scenario ? "|---" : "";
-  md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const sim::ComparisonRow& r : rows) {
     if (with_scenario) md += "| " + r.scenario + " ";
     md += fmt::format(
-        "| {} | {} | {:.2f} | {:.1f} | {} | {:.2f} / {:.2f} | {:.1f} / {:.1f} | {:.1f} | "
+        "| {} | {} | {:.2f} | {:.1f} | {} | {:.2f} / {:.2f} | {:.1f} / {:.1f} | "
+        "{:.1f} / {:.1f} / {:.1f} | {:.1f} | {:.1f} | "
         "{:.1f} ({:.1f}) / {:.0f} | {:.1f} | {:.0f} / {:.0f} | {:.0f} / {:.0f} | {:.2f} | {} |\n",
         r.predictor, r.episodes, r.collision_rate, r.mean_progress_m,
-        r.time_to_goal_mean_s >= 0.0 ? fmt::format("{:.1f} ({} reached)", r.time_to_goal_mean_s,
-                                                   r.goals_reached)
-                                     : std::string("—"),
+        r.time_to_goal_mean_s >= 0.0
+            ? fmt::format("{:.1f} ({} reached)", r.time_to_goal_mean_s, r.goals_reached)
+            : std::string("—"),
         r.min_clearance_mean_m, r.min_clearance_m, r.planning_ms_median, r.planning_ms_p95,
-        r.prediction_ms_median, r.hypotheses_mean, r.hidden_hypotheses_mean, r.hypotheses_p95,
-        r.trajectories_mean, r.collision_objects_mean, r.collision_objects_p95,
-        r.collision_checks_mean, r.collision_checks_p95, r.fallback_rate,
+        r.world_build_ms_median, r.sampling_ms_median, r.refinement_ms_median,
+        r.refinement_iterations_mean, r.prediction_ms_median, r.hypotheses_mean,
+        r.hidden_hypotheses_mean, r.hypotheses_p95, r.trajectories_mean, r.collision_objects_mean,
+        r.collision_objects_p95, r.collision_checks_mean, r.collision_checks_p95, r.fallback_rate,
         r.expectations_checked ? fmt::format("{}/{}", r.expectations_met, r.expectations_checked)
                                : std::string("—"));
   }

@@ -4,11 +4,13 @@
 // tested beside their modules (eval_evaluator_test, sim_compare_test, train_dataset_test).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "occplan/sim/compare.h"
 #include "test_utils.h"
 
 namespace occplan {
@@ -70,13 +72,13 @@ TEST(DeterminismTest, DeterministicAndADeadlineExcludeEachOther) {
       out);
 }
 
-/// compare.json without the measured times: planning_ms_median, planning_ms_p95 and
-/// prediction_ms_median of every row and scenario, planning_ms_median of every episode.
+/// compare.json without the measured times (sim::MeasuredTimeKeys()) of every row and
+/// scenario, and the planning_ms_median of every episode.
 nlohmann::json CompareWithoutTimes(const std::string& text) {
   nlohmann::json j = nlohmann::json::parse(text);
   for (const char* table : {"rows", "scenarios", "episodes"})
     for (nlohmann::json& row : j[table])
-      for (const char* key : {"planning_ms_median", "planning_ms_p95", "prediction_ms_median"}) {
+      for (const std::string& key : sim::MeasuredTimeKeys()) {
         // Episodes record the median planning time only.
         EXPECT_TRUE(row.contains(key) || std::string(table) == "episodes") << key;
         row.erase(key);
@@ -84,7 +86,7 @@ nlohmann::json CompareWithoutTimes(const std::string& text) {
   return j;
 }
 
-/// compare.csv without the same three columns.
+/// compare.csv without the same columns.
 std::string CsvWithoutTimes(const std::string& text) {
   std::string kept;
   std::vector<bool> drop;
@@ -102,9 +104,9 @@ std::string CsvWithoutTimes(const std::string& text) {
       from = comma + 1;
     }
     if (drop.empty()) {
+      const std::vector<std::string>& times = sim::MeasuredTimeKeys();
       for (const std::string& c : cells)
-        drop.push_back(c == "planning_ms_median" || c == "planning_ms_p95" ||
-                       c == "prediction_ms_median");
+        drop.push_back(std::find(times.begin(), times.end(), c) != times.end());
     }
     for (std::size_t i = 0; i < cells.size(); ++i)
       if (i >= drop.size() || !drop[i]) kept += cells[i] + ",";

@@ -79,8 +79,9 @@ TEST(CompareTest, JsonHoldsTheDocumentedKeys) {
   for (const char* key :
        {"predictor", "episodes", "collision_rate", "mean_progress_m", "hypotheses_mean",
         "hidden_hypotheses_mean", "trajectories_mean", "collision_objects_mean",
-        "collision_checks_mean", "planning_ms_median", "planning_ms_p95", "prediction_ms_median",
-        "fallback_rate", "agent_delay_mean_s"}) {
+        "collision_checks_mean", "planning_ms_median", "planning_ms_p95", "world_build_ms_median",
+        "sampling_ms_median", "refinement_ms_median", "refinement_iterations_mean",
+        "prediction_ms_median", "fallback_rate", "agent_delay_mean_s"}) {
     EXPECT_TRUE(j["rows"][0].contains(key)) << key;
     EXPECT_TRUE(j["scenarios"][0].contains(key)) << key;
   }
@@ -93,6 +94,37 @@ TEST(CompareTest, JsonHoldsTheDocumentedKeys) {
                             "min_distance_m", "planning_ms_median", "fallback_rate",
                             "max_agent_delay_s", "expectations"})
       EXPECT_TRUE(episode.contains(key)) << key;
+}
+
+// A row's planning-time parts are the medians of its cycles' own parts, and its refiner
+// iterations their mean; in every cycle the parts together are no more than the planning time.
+TEST(CompareTest, PlanningTimePartsAreTheMediansOfTheCyclesParts) {
+  const ComparisonResult result = Compare({TwoScenes()[1]}, NoneAndOracle(1));
+  ASSERT_EQ(result.rows.size(), 2u);
+  for (const ComparisonRow& row : result.rows) {
+    std::vector<double> build, sampling, refinement;
+    double iterations = 0.0;
+    for (const ComparisonEpisode& e : result.episodes) {
+      if (e.predictor != row.predictor) continue;
+      for (const EpisodeCycle& c : e.result.cycles) {
+        EXPECT_LE(c.load.world_build_ms + c.load.sampling_ms + c.load.refinement_ms,
+                  c.planning_ms + 1e-6)
+            << row.predictor;
+        build.push_back(c.load.world_build_ms);
+        sampling.push_back(c.load.sampling_ms);
+        refinement.push_back(c.load.refinement_ms);
+        iterations += c.load.refinement_iterations;
+      }
+    }
+    ASSERT_EQ(static_cast<int>(build.size()), row.cycles) << row.predictor;
+    ASSERT_GT(row.cycles, 0);
+    EXPECT_GT(row.world_build_ms_median, 0.0) << row.predictor;
+    EXPECT_GT(row.refinement_ms_median, 0.0) << row.predictor;
+    EXPECT_DOUBLE_EQ(row.world_build_ms_median, Quantile(build, 0.5)) << row.predictor;
+    EXPECT_DOUBLE_EQ(row.sampling_ms_median, Quantile(sampling, 0.5)) << row.predictor;
+    EXPECT_DOUBLE_EQ(row.refinement_ms_median, Quantile(refinement, 0.5)) << row.predictor;
+    EXPECT_DOUBLE_EQ(row.refinement_iterations_mean, iterations / row.cycles) << row.predictor;
+  }
 }
 
 TEST(CompareTest, BadOptionsThrow) {
@@ -113,8 +145,7 @@ nlohmann::json WithoutTimes(const std::string& compare_json) {
   nlohmann::json j = nlohmann::json::parse(compare_json);
   for (const char* table : {"rows", "scenarios", "episodes"})
     for (nlohmann::json& row : j[table])
-      for (const char* key : {"planning_ms_median", "planning_ms_p95", "prediction_ms_median"})
-        row.erase(key);
+      for (const std::string& key : MeasuredTimeKeys()) row.erase(key);
   return j;
 }
 

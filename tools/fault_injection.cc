@@ -48,12 +48,13 @@
 #include <thread>
 #include <vector>
 
+#include "../tests/tiny_model_config.h"
 #include "occplan/model/config.h"
 #include "occplan/model/informer.h"
 #include "occplan/scene/atomic_file.h"
+#include "occplan/sim/compare.h"
 #include "occplan/train/checkpoint.h"
 #include "occplan/train/trainer.h"
-#include "../tests/tiny_model_config.h"
 
 namespace fs = std::filesystem;
 
@@ -659,11 +660,11 @@ Check KilledRerunCheck(const Flags& flags, const std::string& name, const std::s
 }
 
 /// The measured times, which differ from run to run, are left out of the comparison's files:
-/// the JSON's planning_ms_median, planning_ms_p95 and prediction_ms_median (rows and scenarios;
-/// episodes have the first only), the same CSV columns, the Markdown tables' "[ms]" columns.
+/// the JSON's sim::MeasuredTimeKeys() (rows and scenarios; episodes have planning_ms_median
+/// only), the same CSV columns, the Markdown tables' "[ms]" columns.
 std::string WithoutMeasuredTimes(const std::string& name, const std::string& text) {
-  static const std::set<std::string> keys = {"planning_ms_median", "planning_ms_p95",
-                                             "prediction_ms_median"};
+  static const std::set<std::string> keys(sim::MeasuredTimeKeys().begin(),
+                                          sim::MeasuredTimeKeys().end());
   if (name == "compare.json") {
     nlohmann::json j = nlohmann::json::parse(text);
     for (const char* table : {"rows", "scenarios", "episodes"})
@@ -805,8 +806,8 @@ int Main(int argc, char** argv) {
          "load_collision_objects.png", "load_planning_ms.png", "collision_vs_progress.png"},
         {"load_planning_ms.png"}, WithoutMeasuredTimes,
         " apart from the measured times (planning_ms_median, planning_ms_p95, "
-        "prediction_ms_median in compare.json and .csv, the [ms] columns of compare.md, "
-        "load_planning_ms.png: checked complete only)",
+        "prediction_ms_median and the planning time's parts in compare.json and .csv, the [ms] "
+        "columns of compare.md, load_planning_ms.png: checked complete only)",
         rng));
   }
   int failed = 0;

@@ -32,7 +32,7 @@ ComparisonRow Summarise(const std::string& predictor, const std::string& scenari
   row.scenario = scenario;
   row.episodes = static_cast<int>(episodes.size());
   std::vector<double> progress, goal_times, clearances, hypotheses, hidden, trajectories, objects,
-      checks, planning, prediction, delays;
+      checks, planning, world_build, sampling, refinement, iterations, prediction, delays;
   int collisions = 0, fallbacks = 0;
   row.min_clearance_m = INFINITY;
   for (const ComparisonEpisode* e : episodes) {
@@ -56,6 +56,10 @@ ComparisonRow Summarise(const std::string& predictor, const std::string& scenari
       objects.push_back(static_cast<double>(c.load.collision_objects));
       checks.push_back(static_cast<double>(c.load.collision_checks));
       planning.push_back(c.planning_ms);
+      world_build.push_back(c.load.world_build_ms);
+      sampling.push_back(c.load.sampling_ms);
+      refinement.push_back(c.load.refinement_ms);
+      iterations.push_back(c.load.refinement_iterations);
       prediction.push_back(c.load.prediction_ms);
       fallbacks += c.status == planners::PlanStatus::kFallback;
     }
@@ -78,6 +82,10 @@ ComparisonRow Summarise(const std::string& predictor, const std::string& scenari
   row.collision_checks_p95 = Quantile(checks, 0.95);
   row.planning_ms_median = Quantile(planning, 0.5);
   row.planning_ms_p95 = Quantile(planning, 0.95);
+  row.world_build_ms_median = Quantile(world_build, 0.5);
+  row.sampling_ms_median = Quantile(sampling, 0.5);
+  row.refinement_ms_median = Quantile(refinement, 0.5);
+  row.refinement_iterations_mean = Mean(iterations);
   row.prediction_ms_median = Quantile(prediction, 0.5);
   row.fallback_rate = row.cycles ? static_cast<double>(fallbacks) / row.cycles : 0.0;
   row.agent_delay_mean_s = Mean(delays);
@@ -109,6 +117,10 @@ nlohmann::ordered_json RowJson(const ComparisonRow& r) {
   j["collision_checks_p95"] = r.collision_checks_p95;
   j["planning_ms_median"] = r.planning_ms_median;
   j["planning_ms_p95"] = r.planning_ms_p95;
+  j["world_build_ms_median"] = r.world_build_ms_median;
+  j["sampling_ms_median"] = r.sampling_ms_median;
+  j["refinement_ms_median"] = r.refinement_ms_median;
+  j["refinement_iterations_mean"] = r.refinement_iterations_mean;
   j["prediction_ms_median"] = r.prediction_ms_median;
   j["fallback_rate"] = r.fallback_rate;
   j["agent_delay_mean_s"] = r.agent_delay_mean_s;
@@ -131,6 +143,10 @@ EpisodeResult KeptFigures(EpisodeResult episode) {
     kept.load.collision_objects = c.load.collision_objects;
     kept.load.collision_checks = c.load.collision_checks;
     kept.load.prediction_ms = c.load.prediction_ms;
+    kept.load.world_build_ms = c.load.world_build_ms;
+    kept.load.sampling_ms = c.load.sampling_ms;
+    kept.load.refinement_ms = c.load.refinement_ms;
+    kept.load.refinement_iterations = c.load.refinement_iterations;
     c = std::move(kept);
   }
   return episode;
@@ -144,8 +160,9 @@ using json_fields::Get;
 constexpr const char* kPartialKind = "occplan partial comparison";
 /// The columns of a partial comparison's per-cycle rows.
 const std::vector<std::string> kCycleColumns = {
-    "fallback",         "hypotheses",       "hidden_hypotheses", "trajectories",
-    "collision_objects", "collision_checks", "planning_ms",       "prediction_ms"};
+    "fallback",          "hypotheses",       "hidden_hypotheses", "trajectories",
+    "collision_objects", "collision_checks", "planning_ms",       "prediction_ms",
+    "world_build_ms",    "sampling_ms",      "refinement_ms",     "refinement_iterations"};
 
 /// +inf (no agent was ever valid) as null.
 Json FiniteOrNull(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
@@ -361,11 +378,11 @@ std::string PartialComparisonToJson(const PartialComparison& p) {
     const EpisodeResult& r = e.result;
     Json cycles = Json::array();
     for (const EpisodeCycle& c : r.cycles)
-      cycles.push_back(Json::array({c.status == planners::PlanStatus::kFallback ? 1 : 0,
-                                    c.load.hypotheses, c.load.hidden_hypotheses,
-                                    c.load.trajectories, c.load.collision_objects,
-                                    c.load.collision_checks, c.planning_ms,
-                                    c.load.prediction_ms}));
+      cycles.push_back(Json::array(
+          {c.status == planners::PlanStatus::kFallback ? 1 : 0, c.load.hypotheses,
+           c.load.hidden_hypotheses, c.load.trajectories, c.load.collision_objects,
+           c.load.collision_checks, c.planning_ms, c.load.prediction_ms, c.load.world_build_ms,
+           c.load.sampling_ms, c.load.refinement_ms, c.load.refinement_iterations}));
     j["episodes"].push_back({{"scenario", e.scenario},
                              {"predictor", e.predictor},
                              {"expectations_checked", e.expectations_checked},
@@ -487,6 +504,10 @@ PartialComparison PartialComparisonFromJson(const std::string& text, const std::
         c.load.collision_checks = row[5].get<std::int64_t>();
         c.planning_ms = row[6].get<double>();
         c.load.prediction_ms = row[7].get<double>();
+        c.load.world_build_ms = row[8].get<double>();
+        c.load.sampling_ms = row[9].get<double>();
+        c.load.refinement_ms = row[10].get<double>();
+        c.load.refinement_iterations = row[11].get<int>();
       } catch (const nlohmann::json::exception&) {
         Bad(source, at + " holds a value of the wrong type");
       }
@@ -497,6 +518,13 @@ PartialComparison PartialComparisonFromJson(const std::string& text, const std::
   return p;
 }
 
+const std::vector<std::string>& MeasuredTimeKeys() {
+  static const std::vector<std::string> keys = {"planning_ms_median",   "planning_ms_p95",
+                                                "prediction_ms_median", "world_build_ms_median",
+                                                "sampling_ms_median",   "refinement_ms_median"};
+  return keys;
+}
+
 std::string ComparisonToCsv(const ComparisonResult& result) {
   std::ostringstream out;
   out.precision(10);
@@ -504,18 +532,21 @@ std::string ComparisonToCsv(const ComparisonResult& result) {
          "min_clearance_mean_m,hypotheses_mean,hypotheses_p95,hidden_hypotheses_mean,"
          "trajectories_mean,collision_objects_mean,collision_objects_p95,collision_checks_mean,"
          "collision_checks_p95,planning_ms_median,planning_ms_p95,prediction_ms_median,"
-         "fallback_rate,expectations_met,expectations_checked,agent_delay_mean_s\n";
+         "fallback_rate,expectations_met,expectations_checked,agent_delay_mean_s,"
+         "world_build_ms_median,sampling_ms_median,refinement_ms_median,"
+         "refinement_iterations_mean\n";
   auto line = [&out](const ComparisonRow& r) {
     out << r.predictor << ',' << r.scenario << ',' << r.episodes << ',' << r.cycles << ','
         << r.collision_rate << ',' << r.mean_progress_m << ','
         << (r.time_to_goal_mean_s >= 0.0 ? std::to_string(r.time_to_goal_mean_s) : "") << ','
         << r.min_clearance_mean_m << ',' << r.hypotheses_mean << ',' << r.hypotheses_p95 << ','
-        << r.hidden_hypotheses_mean << ',' << r.trajectories_mean << ','
-        << r.collision_objects_mean << ',' << r.collision_objects_p95 << ','
-        << r.collision_checks_mean << ',' << r.collision_checks_p95 << ','
-        << r.planning_ms_median << ',' << r.planning_ms_p95 << ',' << r.prediction_ms_median
-        << ',' << r.fallback_rate << ',' << r.expectations_met << ',' << r.expectations_checked
-        << ',' << r.agent_delay_mean_s << '\n';
+        << r.hidden_hypotheses_mean << ',' << r.trajectories_mean << ',' << r.collision_objects_mean
+        << ',' << r.collision_objects_p95 << ',' << r.collision_checks_mean << ','
+        << r.collision_checks_p95 << ',' << r.planning_ms_median << ',' << r.planning_ms_p95 << ','
+        << r.prediction_ms_median << ',' << r.fallback_rate << ',' << r.expectations_met << ','
+        << r.expectations_checked << ',' << r.agent_delay_mean_s << ',' << r.world_build_ms_median
+        << ',' << r.sampling_ms_median << ',' << r.refinement_ms_median << ','
+        << r.refinement_iterations_mean << '\n';
   };
   for (const ComparisonRow& r : result.rows) line(r);
   for (const ComparisonRow& r : result.scenarios) line(r);

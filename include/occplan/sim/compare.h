@@ -69,6 +69,12 @@ struct ComparisonRow {
   double collision_checks_mean = 0.0, collision_checks_p95 = 0.0;
   /// World build + sampling + refinement + verification per cycle [ms].
   double planning_ms_median = 0.0, planning_ms_p95 = 0.0;
+  /// The parts of the planning time, each its own median over the cycles [ms]: the collision
+  /// world's construction, the sampler, and the refinement (its obstacle selection and the
+  /// refiner). Medians of parts do not add up to the median of the whole.
+  double world_build_ms_median = 0.0, sampling_ms_median = 0.0, refinement_ms_median = 0.0;
+  /// Refiner iterations per cycle (Ipopt's iterations, NLopt's evaluations), mean.
+  double refinement_iterations_mean = 0.0;
   double prediction_ms_median = 0.0;
   double fallback_rate = 0.0;  ///< Share of cycles that fell back.
   /// Mean over episodes of the most any true agent fell behind its log [s]
@@ -138,5 +144,10 @@ std::string ComparisonToJson(const ComparisonResult& result);
 
 /// compare.csv: one line per row, predictors first, then scenarios.
 std::string ComparisonToCsv(const ComparisonResult& result);
+
+/// The keys of compare.json's rows (and columns of compare.csv) that are measured wall times,
+/// which differ from run to run of the same episodes: what a check of reproducibility leaves
+/// out. Of these, an episode of compare.json records planning_ms_median only.
+const std::vector<std::string>& MeasuredTimeKeys();
 
 }  // namespace occplan::sim
