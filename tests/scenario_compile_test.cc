@@ -391,6 +391,37 @@ TEST(Compile, LoneDriverMovesAtConstantSpeed) {
   }
 }
 
+// A vehicle cannot turn on the spot: through a route's corner its box turns gradually, by at
+// most the corner's turn over the blending window (± half the shorter segment) per metre, is
+// halfway round at the vertex, and drives with its segments' headings away from the corner.
+TEST(Compile, DriverHeadingTurnsGraduallyThroughACorner) {
+  ScenarioSpec spec = StraightScenario();
+  AgentSpec a = Driver(1, "east_1", 0.0, 5.0);
+  a.route.lanes.clear();
+  // 20 m east, then 8 m north: a 90° corner at (0, 0), blended over 8 m (± 4 m).
+  a.route.points = {{-20.0, 0.0}, {0.0, 0.0}, {0.0, 8.0}};
+  spec.agents.push_back(a);
+  const Scene scene = CompileScenario(spec);
+  const Track& t = TrackWithId(scene, 1);
+  const double per_step_bound = (M_PI / 2) / 8.0 * (5.0 * 0.1);  // [rad] at 5 m/s
+  double largest_step = 0.0;
+  for (int k = 0; k + 1 < 91; ++k) {
+    const AgentState& s = t.states[k];
+    ASSERT_TRUE(s.valid);
+    largest_step = std::max(largest_step, std::abs(WrapAngle(t.states[k + 1].heading - s.heading)));
+    const double along = 5.0 * 0.1 * k;  // arc length from the start [m]
+    if (along < 16.0 - 1e-9) {
+      EXPECT_NEAR(s.heading, 0.0, 1e-12) << k;
+    } else if (std::abs(along - 20.0) < 1e-9) {
+      EXPECT_NEAR(s.heading, M_PI / 4, 1e-9) << k;
+    } else if (along > 24.0 + 1e-9 && along < 28.0 - 1e-9) {
+      EXPECT_NEAR(s.heading, M_PI / 2, 1e-12) << k;
+    }
+  }
+  EXPECT_LE(largest_step, per_step_bound + 1e-9);
+  EXPECT_GT(largest_step, 0.5 * per_step_bound);  // it does turn
+}
+
 TEST(Compile, DriverStopsBehindParkedCarWithMinGap) {
   ScenarioSpec spec = StraightScenario();
   const RoadMap map = BuildRoadMap(spec.layout);

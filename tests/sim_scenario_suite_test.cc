@@ -25,9 +25,8 @@ namespace occplan::sim {
 namespace {
 
 /// Episodes that do not meet their scenario's expectations yet, as measured with the shipped
-/// checkpoint on 2026-12-22 (docs/simulation.md; the first two since 2026-12-13).
+/// checkpoint on 2026-12-22 (docs/simulation.md; the first since 2026-12-13).
 const std::map<std::string, std::string> kKnownFailures = {
-    {"car_pulls_out_behind_parked_van_matchinformer", "collision with vehicle 2 at 4.5 s"},
     {"cyclist_behind_parked_van_matchinformer", "collision with cyclist 10 at 3.1 s"},
     // Since the omega_class = 10 checkpoint: the ego stops short, no collision
     // (docs/planner-results.md, "parking-lot-exit-blocked-view: why the ego stops short").

@@ -347,7 +347,10 @@ TEST_F(TrainerTest, OneBatchOverfitLearnsTheHiddenAgent) {
   torch::optim::AdamW optimizer = MakeOptimizer(config, network);
   const double first = TrainStep(network, optimizer, config, batch, 3e-3).loss.total;
   double last = first;
-  for (int step = 1; step < 400; ++step)
+  // 2,000 steps: trained to convergence. At 400 the positions were still settling, and whether
+  // each matched one was within 0.5 m depended on centimetres of the sample's inputs (it failed
+  // when driver headings were made continuous through corners; 1,500–3,000 steps all pass).
+  for (int step = 1; step < 2000; ++step)
     last = TrainStep(network, optimizer, config, batch, 3e-3).loss.total;
   EXPECT_LE(last, 0.1 * first) << "first " << first << ", last " << last;
 

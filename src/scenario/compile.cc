@@ -163,6 +163,36 @@ struct PathTable {
     return i;
   }
   Vec2 PointAt(double at, int seg) const { return p[seg] + tangent[seg] * (at - s[seg]); }
+
+  // Heading of a vehicle's box at arc length `at` on segment `seg` [rad]. A vehicle cannot
+  // turn on the spot: around each vertex the heading turns linearly from one segment's to the
+  // next's, over a window of ± half the shorter of the two segments (so neighbouring windows
+  // never overlap), and is the segment's own heading elsewhere. The segment heading alone made
+  // a box rotate by a whole vertex's turn within one 0.1 s step (a hand-written route's 0.28 rad
+  // corner swung a car's rear 0.6 m sideways; docs/layouts.md, "Recorded state").
+  double SmoothHeadingAt(double at, int seg) const {
+    const double into = at - s[seg];
+    if (seg > 0) {
+      const double window = 0.5 * std::min(seg_len[seg - 1], seg_len[seg]);
+      if (into < window) return BlendAcross(seg, into, window);
+    }
+    if (seg + 1 < num_segments()) {
+      const double window = 0.5 * std::min(seg_len[seg], seg_len[seg + 1]);
+      const double before = seg_len[seg] - into;
+      if (before < window) return BlendAcross(seg + 1, -before, window);
+    }
+    return heading[seg];
+  }
+
+ private:
+  // The blended heading at signed distance `d` in [-window, window] from vertex `v` (between
+  // segments v - 1 and v), along the shorter turn.
+  double BlendAcross(int v, double d, double window) const {
+    if (!(window > 0.0)) return heading[v];
+    const double turn = WrapAngle(heading[v] - heading[v - 1]);
+    const double f = std::clamp(0.5 + 0.5 * d / window, 0.0, 1.0);
+    return WrapAngle(heading[v - 1] + f * turn);
+  }
 };
 
 // The nearest point of the path to q among segments [first, last]: arc length and distance.
@@ -237,7 +267,8 @@ void UpdateSnapshot(Actor* a) {
   const PathTable& path = *a->path;
   a->seg = path.SegmentAt(a->s, a->seg);
   a->pos = path.PointAt(a->s, a->seg);
-  a->heading = path.heading[a->seg];
+  a->heading =
+      a->motion == Motion::kDrive ? path.SmoothHeadingAt(a->s, a->seg) : path.heading[a->seg];
   a->vel = path.tangent[a->seg] * a->v;
 }
 
