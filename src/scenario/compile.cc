@@ -186,9 +186,9 @@ struct PathTable {
 
  private:
   // The blended heading at signed distance `d` in [-window, window] from vertex `v` (between
-  // segments v - 1 and v), along the shorter turn.
+  // segments v - 1 and v), along the shorter turn. `window` > 0: the constructor drops
+  // zero-length segments.
   double BlendAcross(int v, double d, double window) const {
-    if (!(window > 0.0)) return heading[v];
     const double turn = WrapAngle(heading[v] - heading[v - 1]);
     const double f = std::clamp(0.5 + 0.5 * d / window, 0.0, 1.0);
     return WrapAngle(heading[v - 1] + f * turn);
