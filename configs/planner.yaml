@@ -92,6 +92,7 @@ planner:
     clearance_margin_m: 0.2
     clearance_softmin_sharpness_per_m: 10
     ego_discs: 3
+    relax_clearance_to_warm_start: true
     rollout_tolerance: 0.05
     max_iterations: 50
     max_evaluations: 400

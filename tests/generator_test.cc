@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <set>
@@ -229,6 +230,7 @@ TEST(GeneratorTest, FixedRangesAreHonoured) {
   empty.parked_truck_probability = 0.0;
   empty.crossing_between_parked_probability = 0.0;
   empty.crossing_at_crosswalk_probability = 0.0;
+  empty.alley_crossing_probability = 0.0;
   for (std::uint64_t seed = 0; seed < 20; ++seed) {
     EXPECT_TRUE(GenerateScenarioSpec(empty, seed).agents.empty());
     EXPECT_EQ(GenerateScene(empty, seed).tracks().size(), 1u);
@@ -382,6 +384,58 @@ TEST(GeneratorTest, StatisticsShowTheMechanisms) {
   const auto in_range = std::count_if(counts_within_50m.begin(), counts_within_50m.end(),
                                       [](int c) { return c >= 15 && c <= 45; });
   EXPECT_GE(in_range, 0.8 * kScenes);
+}
+
+// Alley crossers (GeneratorOptions::alley_crossing_probability): the agent starts inside an
+// alley of the layout, reaches a driving lane, and never touches another agent's box.
+TEST(GeneratorTest, AlleyCrossersComeOutOfAnAlleyCrossTheRoadAndKeepClear) {
+  constexpr int kScenes = 200;
+  int crossers = 0, cyclists = 0, pedestrians = 0;
+  for (std::uint64_t seed = 0; seed < kScenes; ++seed) {
+    const ScenarioSpec spec = GenerateScenarioSpec(GeneratorOptions{}, seed);
+    if (spec.agents.empty() || spec.agents.back().behavior != BehaviorKind::kWalkPath) continue;
+    const AgentSpec& last = spec.agents.back();
+    const RoadMap map = BuildRoadMap(spec.layout);
+    const Vec2 start = last.route.points.front();
+    bool in_alley = false;
+    for (const std::vector<Vec2>& alley : map.alley_paths)
+      in_alley = in_alley || PointPolylineDistance(start, alley) < 0.5;
+    if (!in_alley) continue;  // The last agent is a sidewalk pedestrian.
+    ++crossers;
+    (last.type == AgentType::kCyclist ? cyclists : pedestrians) += 1;
+    // Inside the alley: no building contains the start, and the start is not on the map's
+    // sidewalks or lanes (farther from every lane than the buildings' setback allows).
+    const Scene scene = CompileScenario(spec);
+    int index = -1;
+    for (int i = 0; i < static_cast<int>(scene.tracks().size()); ++i)
+      if (scene.track(i).id == last.id) index = i;
+    ASSERT_GE(index, 0) << spec.name;
+    const Track& crosser = scene.track(index);
+    EXPECT_GT(DistanceToLanes(scene, start),
+              0.5 * spec.layout.lane_width_m + spec.layout.sidewalk_width_m)
+        << spec.name;
+    bool on_lane = false;
+    for (const AgentState& s : crosser.states)
+      on_lane = on_lane ||
+                (s.valid && DistanceToLanes(scene, s.position()) < 0.5 * spec.layout.lane_width_m);
+    EXPECT_TRUE(on_lane) << spec.name << ": the alley crosser never reaches a lane";
+    for (int i = 0; i < static_cast<int>(scene.tracks().size()); ++i) {
+      if (i == index) continue;
+      const Track& other = scene.track(i);
+      for (std::size_t k = 0; k < crosser.states.size(); ++k) {
+        if (!crosser.states[k].valid || !other.states[k].valid) continue;
+        EXPECT_FALSE(BoxesOverlap(crosser.states[k].box(), other.states[k].box()))
+            << spec.name << ": the alley crosser touches track " << other.id << " at step " << k;
+      }
+    }
+  }
+  // Default probability 0.4 in scenes with buildings (0.8) that have an alley ahead of the
+  // ego; half of the crossers are cyclists. Slack for scenes where no crossing finds room.
+  std::printf("alley crossers in %d of %d scenes: %d cyclists, %d pedestrians\n", crossers, kScenes,
+              cyclists, pedestrians);
+  EXPECT_GE(crossers, kScenes / 10);
+  EXPECT_GE(cyclists, crossers / 4);
+  EXPECT_GE(pedestrians, crossers / 4);
 }
 
 TEST(GeneratorTest, EgoIsValidThroughoutAndMovesAlongItsRoute) {

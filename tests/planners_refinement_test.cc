@@ -401,7 +401,9 @@ TEST_P(RefinerTest, KeepsClearOfAHardObstacleOnTheWarmStartPath) {
   RefinementProblem problem = StraightProblem(8.0, 8.0);
   const EgoState& on_path = problem.warm_start.states[20];
   problem.obstacles.push_back({20, on_path.position() + Vec2{0.0, 0.3}, 0.5, 1.0, true, "stalled"});
-  const RefinementOptions options = Patient();
+  // The warm start runs through the obstacle: held to the rows as given, not to its own value.
+  RefinementOptions options = Patient();
+  options.relax_clearance_to_warm_start = false;
   ASSERT_LT(WorstClearance(problem, options, problem.warm_start), 0.0);
   const RefinementResult result = MakeRefiner(GetParam())->Refine(problem, options);
   EXPECT_EQ(Joined(CheckTrajectory(result.trajectory, problem.limits)), "");
@@ -494,7 +496,9 @@ TEST_P(RefinerTest, AnUnreachableClearanceFailsWithLabelledConstraints) {
   RefinementProblem problem = StraightProblem(5.0, 5.0);
   // From step 1 on: the ego cannot leave a 3.4 m clearance disc in 0.1 s.
   for (int k : {1, 2, 3}) problem.obstacles.push_back({k, {0.5, 0.0}, 2.0, 1.0, true, "blocker"});
-  const RefinementResult result = MakeRefiner(GetParam())->Refine(problem, RefinementOptions{});
+  RefinementOptions options;
+  options.relax_clearance_to_warm_start = false;  // Else the warm start's own value is the bound.
+  const RefinementResult result = MakeRefiner(GetParam())->Refine(problem, options);
   EXPECT_NE(result.status, RefinementStatus::kSolved) << result.message;
   EXPECT_NE(result.status, RefinementStatus::kAcceptable) << result.message;
   ASSERT_FALSE(result.violated_constraints.empty()) << result.message;
@@ -504,6 +508,36 @@ TEST_P(RefinerTest, AnUnreachableClearanceFailsWithLabelledConstraints) {
   EXPECT_TRUE(names_the_blocker) << Joined(result.violated_constraints);
   // The warm start, re-rolled, comes back.
   EXPECT_EQ(result.trajectory.states.back().x_m, problem.warm_start.states.back().x_m);
+  EXPECT_EQ(Joined(CheckTrajectory(result.trajectory, problem.limits)), "");
+}
+
+// A warm start that passes a hard obstacle closer than the disc model asks (its boxes clear,
+// the covering discs do not): relaxed, the NLP starts feasible, solves, and comes no closer
+// than the warm start; held to the rows as given, it starts infeasible.
+TEST_P(RefinerTest, ClearanceRowsTheWarmStartBreaksAreRelaxedToItsOwnValue) {
+  RefinementProblem problem = StraightProblem(6.0, 6.0);
+  for (int k = 10; k <= 30; ++k) {
+    const EgoState& s = problem.warm_start.states[k];
+    // Required 1.17 (ego disc) + 0.5 + 0.2 (margin) = 1.87 m; the warm start keeps 1.6 m.
+    problem.obstacles.push_back({k, s.position() + Vec2{0.0, 1.6}, 0.5, 1.0, true, "kerbside"});
+  }
+  RefinementOptions relaxed = Patient();
+  RefinementOptions strict = Patient();
+  strict.relax_clearance_to_warm_start = false;
+  const double warm = WorstClearance(problem, relaxed, problem.warm_start);
+  ASSERT_LT(warm, -0.2);
+  {
+    const internal::RefinementNlp nlp(problem, strict);
+    EXPECT_FALSE(nlp.Violations(nlp.initial_point().data(), 1e-9).empty());
+  }
+  const internal::RefinementNlp nlp(problem, relaxed);
+  EXPECT_TRUE(nlp.Violations(nlp.initial_point().data(), 1e-9).empty());
+  const RefinementResult result = MakeRefiner(GetParam())->Refine(problem, relaxed);
+  ASSERT_TRUE(result.status == RefinementStatus::kSolved ||
+              result.status == RefinementStatus::kAcceptable)
+      << result.message;
+  EXPECT_GE(WorstClearance(problem, relaxed, result.trajectory), warm - relaxed.rollout_tolerance)
+      << result.message;
   EXPECT_EQ(Joined(CheckTrajectory(result.trajectory, problem.limits)), "");
 }
 

@@ -27,10 +27,7 @@ namespace {
 /// Episodes that do not meet their scenario's expectations yet, as measured with the shipped
 /// checkpoint on 2026-12-22 (docs/simulation.md; the first since 2026-12-13).
 const std::map<std::string, std::string> kKnownFailures = {
-    {"cyclist_behind_parked_van_matchinformer", "collision with cyclist 10 at 3.1 s"},
-    // Since the omega_class = 10 checkpoint: the ego stops short, no collision
-    // (docs/planner-results.md, "parking-lot-exit-blocked-view: why the ego stops short").
-    {"parking_lot_exit_blocked_view_matchinformer", "progress 3.06 m < 5 m"},
+    {"cyclist_behind_parked_van_matchinformer", "collision with cyclist 10 at 3 s"},
 };
 
 struct Episode {

@@ -277,6 +277,7 @@ void Describe(RefinementOptions* o, Section* s) {
   s->Real("clearance_margin_m", &o->clearance_margin_m);
   s->Real("clearance_softmin_sharpness_per_m", &o->clearance_softmin_sharpness_per_m);
   s->Integer("ego_discs", &o->ego_discs);
+  s->Flag("relax_clearance_to_warm_start", &o->relax_clearance_to_warm_start);
   s->Real("rollout_tolerance", &o->rollout_tolerance);
   s->Integer("max_iterations", &o->max_iterations);
   s->Integer("max_evaluations", &o->max_evaluations);

@@ -506,6 +506,16 @@ RefinementNlp::RefinementNlp(const RefinementProblem& problem, const RefinementO
     }
   }
 
+  if (options.relax_clearance_to_warm_start) {
+    // The warm start's own value is the bound of every clearance row it breaks.
+    std::vector<double> g(constraint_terms_.size());
+    Constraints(initial_point_.data(), g.data());
+    for (std::size_t row = 0; row < g.size(); ++row) {
+      if (std::string(units_[row]) != "m" || !IsInequality(static_cast<int>(row))) continue;
+      if (std::isfinite(g[row]) && g[row] < constraint_lower_[row]) constraint_lower_[row] = g[row];
+    }
+  }
+
   // Cost terms.
   for (int k = 1; k <= num_steps_ && options.speed_weight > 0.0; ++k)
     cost_terms_.push_back(make(TermKind::kSpeedCost, {state(k, kSpeed)},

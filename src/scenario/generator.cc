@@ -34,6 +34,9 @@ constexpr double kCurrentTimeS = kWomdCurrentIndex * kWomdStepSeconds;      // 1
 // Forecast times for the conflict checks [s]: every 0.5 s over the scene.
 constexpr int kForecastSamples = 19;
 constexpr double kForecastStepS = 0.5;
+// Least distance [m] an alley crosser keeps from every other mover's forecast (nobody yields to
+// it, and the drivers' IDM can lag their forecast a little).
+constexpr double kAlleyCrosserClearanceM = 1.0;
 // Deceleration [m/s^2] up to which a driver is assumed able to stop for a pedestrian.
 constexpr double kMaxPlannedDecelMps2 = 3.0;
 // Margin [m] added on every side of two moving boxes in the conflict check.
@@ -461,6 +464,9 @@ class Generator {
     AddMovingVehicles();
     AddCyclists();
     AddSidewalkPedestrians();
+    // Last, so that it changes no other agent of a seed's scene.
+    if (!map_->alley_paths.empty() && rng_.Bernoulli(options_.alley_crossing_probability))
+      AddCrossingFromAlley();
 
     spec_.name =
         std::string("gen-") + LayoutKindName(spec_.layout.kind) + "-" + std::to_string(seed_);
@@ -871,15 +877,21 @@ class Generator {
     agent.type = AgentType::kPedestrian;
     agent.length_m = size;
     agent.width_m = size;
+    AddWalkerAgent(std::move(agent), plan, placed, crosses);
+  }
+
+  void AddWalkerAgent(AgentSpec agent, const MotionPlan& plan, const Placed& placed, bool crosses) {
+    const double size = agent.width_m;
     agent.behavior = BehaviorKind::kWalkPath;
     agent.route.points = plan.path->points();
     agent.start_s = plan.start_s;
     agent.speed_mps = plan.speed_mps;
     agent.start_time_s = plan.start_time_s;
     agent.stops = plan.stops;
+    const bool cyclist = agent.type == AgentType::kCyclist;
     spec_.agents.push_back(std::move(agent));
     pedestrians_.push_back(placed);
-    ++num_pedestrians_;
+    ++(cyclist ? num_cyclists_ : num_pedestrians_);
     if (crosses) {
       Crosser crosser;
       crosser.plan = plan;
@@ -890,6 +902,60 @@ class Generator {
       }
       crossers_.push_back(std::move(crosser));
     }
+  }
+
+  // The rest of a walk that leaves `from` towards the road along the unit vector to_road and
+  // crosses the contiguous run of lanes in front of it: the points from the far kerb on, which
+  // end on the far sidewalk's walking line or 1.5 m beyond the last lane; on the far side it
+  // turns along `along` (either way) to the nearest opening between parked vehicles. Empty
+  // when the line meets no lane.
+  std::vector<Vec2> RoadCrossing(const Vec2& from, const Vec2& to_road, const Vec2& along,
+                                 double size) const {
+    // Walk across the road: march over the contiguous run of lanes in front of `from`.
+    double last_on_lane = 0.0;
+    bool entered = false;
+    for (double t = 0.0; t < 40.0; t += 0.5) {
+      const Vec2 p = from + to_road * t;
+      if (!map_->Contains(p)) break;
+      if (DistanceToLanes(p) < 0.5 * spec_.layout.lane_width_m) {
+        last_on_lane = t;
+        entered = true;
+      } else if (entered && t - last_on_lane > 3.0) {
+        break;
+      }
+    }
+    if (!entered) return {};
+    // last_on_lane lies within 0.5 m of the far edge of the last lane. Go on to the far
+    // sidewalk's walking line when there is one within 8 m, else stop 1.5 m beyond the edge.
+    double cross_to = last_on_lane + 1.5;
+    for (double t = last_on_lane; t < last_on_lane + 8.0; t += 0.25) {
+      const Vec2 p = from + to_road * t;
+      bool on_walk = false;
+      for (std::size_t k = 0; k < simple_walks_.size() && !on_walk; ++k) {
+        on_walk = MayImprove(SquaredBoxDistance(p, simple_walk_bounds_[k]), 0.3 * 0.3) &&
+                  SquaredPolylineDistance(p, simple_walks_[k]) < 0.3 * 0.3;
+      }
+      if (on_walk) {
+        cross_to = t;
+        break;
+      }
+    }
+    // On the far side, walk along the lane edge to the nearest opening between the parked
+    // vehicles there (0..6 m along the road).
+    const double edge_t = last_on_lane - 0.5;
+    const Vec2 edge = from + to_road * edge_t;
+    std::vector<Vec2> far_side = {from + to_road * cross_to};
+    if (cross_to > edge_t + 0.5) {
+      for (double shift : {0.0, 1.0, -1.0, 2.0, -2.0, 3.0, -3.0, 4.0, -4.0, 5.0, -5.0, 6.0}) {
+        const Vec2 turn = edge + along * shift;
+        const Vec2 far = turn + to_road * (cross_to - edge_t);
+        if (!SegmentHitsParked(turn, far, 0.5 * size + 0.1)) {
+          far_side = shift == 0.0 ? std::vector<Vec2>{far} : std::vector<Vec2>{edge, turn, far};
+          break;
+        }
+      }
+    }
+    return far_side;
   }
 
   // A pedestrian who walks along the sidewalk behind the parked vehicles (in view during the
@@ -947,50 +1013,8 @@ class Generator {
       if (gap.width < size + 0.3) continue;
       const double behind = 0.5 * gap.depth + rng_.Uniform(1.0, 2.0);
       const Vec2 corner = gap.point - gap.to_road * behind;
-      // Walk across the road: march over the contiguous run of lanes in front of the gap.
-      double last_on_lane = 0.0;
-      bool entered = false;
-      for (double t = 0.0; t < 40.0; t += 0.5) {
-        const Vec2 p = gap.point + gap.to_road * t;
-        if (!map_->Contains(p)) break;
-        if (DistanceToLanes(p) < 0.5 * spec_.layout.lane_width_m) {
-          last_on_lane = t;
-          entered = true;
-        } else if (entered && t - last_on_lane > 3.0) {
-          break;
-        }
-      }
-      if (!entered) continue;
-      // last_on_lane lies within 0.5 m of the far edge of the last lane. Go on to the far
-      // sidewalk's walking line when there is one within 8 m, else stop 1.5 m beyond the edge.
-      double cross_to = last_on_lane + 1.5;
-      for (double t = last_on_lane; t < last_on_lane + 8.0; t += 0.25) {
-        const Vec2 p = gap.point + gap.to_road * t;
-        bool on_walk = false;
-        for (std::size_t k = 0; k < simple_walks_.size() && !on_walk; ++k) {
-          on_walk = MayImprove(SquaredBoxDistance(p, simple_walk_bounds_[k]), 0.3 * 0.3) &&
-                    SquaredPolylineDistance(p, simple_walks_[k]) < 0.3 * 0.3;
-        }
-        if (on_walk) {
-          cross_to = t;
-          break;
-        }
-      }
-      // On the far side, walk along the lane edge to the nearest opening between the parked
-      // vehicles there (0..6 m along the road).
-      const double edge_t = last_on_lane - 0.5;
-      const Vec2 edge = gap.point + gap.to_road * edge_t;
-      std::vector<Vec2> far_side = {gap.point + gap.to_road * cross_to};
-      if (cross_to > edge_t + 0.5) {
-        for (double shift : {0.0, 1.0, -1.0, 2.0, -2.0, 3.0, -3.0, 4.0, -4.0, 5.0, -5.0, 6.0}) {
-          const Vec2 turn = edge + gap.along * shift;
-          const Vec2 far = turn + gap.to_road * (cross_to - edge_t);
-          if (!SegmentHitsParked(turn, far, 0.5 * size + 0.1)) {
-            far_side = shift == 0.0 ? std::vector<Vec2>{far} : std::vector<Vec2>{edge, turn, far};
-            break;
-          }
-        }
-      }
+      const std::vector<Vec2> far_side = RoadCrossing(gap.point, gap.to_road, gap.along, size);
+      if (far_side.empty()) continue;
       const double side = rng_.Sign();
       MotionPlan plan;
       plan.speed_mps = rng_.Uniform(options_.min_walking_speed_mps, options_.max_walking_speed_mps);
@@ -1022,6 +1046,131 @@ class Generator {
       AddWalker(plan, size, placed, true);
       return;
     }
+  }
+
+  // A cyclist or pedestrian who comes out of an alley between two buildings ahead of the ego
+  // and crosses the road: hidden by the buildings until the alley mouth, and often by a
+  // parked vehicle beyond it. It is added after every other agent, so nobody yields to it: it
+  // keeps clear of every agent's forecast instead (ClearOfMovers), crossing in a gap in traffic.
+  void AddCrossingFromAlley() {
+    struct Mouth {
+      Vec2 back;     // The alley's far end, behind the buildings.
+      Vec2 mouth;    // The middle of the alley where the block fronts face the road.
+      Vec2 to_road;  // Unit vector out of the alley.
+      double depth;  // Alley length [m].
+    };
+    std::vector<Mouth> mouths;
+    const double ego_stop_reach =
+        spec_.ego.speed_mps * spec_.ego.speed_mps / (2 * kMaxPlannedDecelMps2) + spec_.ego.length_m;
+    for (const std::vector<Vec2>& alley : map_->alley_paths) {
+      if (alley.size() != 2) continue;
+      Mouth m;
+      m.back = alley[0];
+      m.mouth = alley[1];
+      const Vec2 d = m.mouth - m.back;
+      m.depth = d.Norm();
+      if (m.depth < 2.0) continue;
+      m.to_road = d * (1.0 / m.depth);
+      if (!map_->Contains(m.back) || !map_->Contains(m.mouth)) continue;
+      double s = 0, lateral = 0;
+      Project(*ego_path_, m.mouth, &s, &lateral);
+      const double ahead = s - spec_.ego.start_s;
+      if (ahead < std::max(10.0, ego_stop_reach + 2.0) || ahead > 80.0) continue;
+      if (std::abs(lateral) > 20.0) continue;
+      mouths.push_back(m);
+    }
+    if (mouths.empty()) return;
+    const bool cyclist = rng_.Bernoulli(options_.alley_cyclist_share);
+    AgentSpec agent;
+    agent.type = cyclist ? AgentType::kCyclist : AgentType::kPedestrian;
+    agent.length_m = cyclist ? rng_.Uniform(1.6, 1.9) : PedestrianSize();
+    agent.width_m = cyclist ? rng_.Uniform(0.6, 0.8) : agent.length_m;
+    const double speed =
+        cyclist ? rng_.Uniform(3.0, 6.0)
+                : rng_.Uniform(options_.min_walking_speed_mps, options_.max_walking_speed_mps);
+    const double half = 0.5 * agent.length_m;
+    for (int attempt = 0; attempt < 8; ++attempt) {
+      const Mouth& m = mouths[rng_.Index(mouths.size())];
+      const Vec2 along = LeftNormal(m.to_road);
+      // Out of the alley onto the sidewalk's walking line, then between the parked vehicles
+      // (straight on, or a few metres along the sidewalk to an opening) and across.
+      const double to_walk = spec_.layout.building_setback_m + 0.5 * spec_.layout.sidewalk_width_m;
+      const Vec2 on_walk = m.mouth + m.to_road * to_walk;
+      std::vector<Vec2> far_side;
+      Vec2 kerb_start = on_walk;
+      for (double shift : {0.0, 2.0, -2.0, 4.0, -4.0, 6.0, -6.0}) {
+        const Vec2 from = on_walk + along * shift;
+        std::vector<Vec2> rest = RoadCrossing(from, m.to_road, along, agent.width_m);
+        if (rest.empty() || SegmentHitsParked(from, rest.front(), 0.5 * agent.width_m + 0.1))
+          continue;
+        far_side = std::move(rest);
+        kerb_start = from;
+        break;
+      }
+      if (far_side.empty()) continue;
+      MotionPlan plan;
+      plan.speed_mps = speed;
+      plan.start_s = 0.0;
+      // Set off from step 0, or wait inside the alley and set off 0..3 s into the scene; start
+      // as far back in the alley as reaching the first lane 2.5..7 s into the scene asks (at
+      // least 0.5 m behind the mouth, at most its depth).
+      plan.start_time_s = rng_.Bernoulli(0.5) ? 0.0 : rng_.Uniform(0.0, 3.0);
+      const double arrive_s = rng_.Uniform(2.5, 7.0);
+      double to_lane = 0.0;
+      while (to_lane < 20.0 &&
+             DistanceToLanes(kerb_start + m.to_road * to_lane) >= 0.5 * spec_.layout.lane_width_m)
+        to_lane += 0.25;
+      const double entry_m = to_walk + Distance(on_walk, kerb_start) + to_lane;
+      const double behind = std::clamp(speed * (arrive_s - plan.start_time_s) - entry_m, 0.5,
+                                       std::max(0.5, m.depth - half));
+      std::vector<Vec2> points = {m.mouth - m.to_road * behind, m.mouth, on_walk};
+      if (kerb_start.x != on_walk.x || kerb_start.y != on_walk.y) points.push_back(kerb_start);
+      points.insert(points.end(), far_side.begin(), far_side.end());
+      plan.path = std::make_shared<const PathGeometry>(Simplify(points));
+      // On a lane at least a second before the scene ends (a slow walker from deep in a long
+      // alley may not be).
+      if (plan.TimeAt(behind + entry_m + 0.5) > kSceneDurationS - 1.0) continue;
+      bool hits = false;
+      for (std::size_t i = 0; i + 1 < points.size() && !hits; ++i)
+        hits = SegmentHitsParked(points[i], points[i + 1], 0.5 * agent.width_m + 0.1);
+      if (hits) continue;
+      Placed placed;
+      if (!WalkIsFree(plan, agent.length_m, true, &placed)) continue;
+      if (!ClearOfMovers(plan, agent.length_m, agent.width_m, kAlleyCrosserClearanceM)) continue;
+      agent.id = next_id_++;
+      agent.behavior = BehaviorKind::kWalkPath;
+      AddWalkerAgent(std::move(agent), plan, placed, true);
+      return;
+    }
+  }
+
+  // Whether a box of this size on `plan` keeps `clearance` from every moving vehicle's and
+  // pedestrian's forecast, checked every 0.1 s with the forecasts interpolated between their
+  // samples (they are 0.5 s apart, too coarse for a cyclist passing a car).
+  bool ClearOfMovers(const MotionPlan& plan, double length, double width, double clearance) const {
+    const double own_radius = HalfDiagonal(length, width);
+    for (int step = 0; step * 0.1 <= (kForecastSamples - 1) * kForecastStepS + 1e-9; ++step) {
+      const double t = step * 0.1;
+      const double s = plan.ArcLengthAt(t);
+      const OrientedBox own = Inflate(
+          OrientedBox{plan.path->PointAt(s), plan.path->HeadingAt(s), length, width}, clearance);
+      const int k = std::min(kForecastSamples - 2, static_cast<int>(t / kForecastStepS));
+      const double f = std::clamp(t / kForecastStepS - k, 0.0, 1.0);
+      for (const std::vector<Placed>* group : {&moving_, &pedestrians_}) {
+        for (const Placed& other : *group) {
+          const OrientedBox& a = other.boxes[k];
+          const OrientedBox& b = other.boxes[k + 1];
+          const Vec2 center = a.center * (1.0 - f) + b.center * f;
+          const double reach = own_radius + other.radius + 2.0 * clearance;
+          if ((center - own.center).SquaredNorm() > reach * reach) continue;
+          if (BoxesOverlap(
+                  own, OrientedBox{center, f < 0.5 ? a.heading : b.heading, a.length, a.width})) {
+            return false;
+          }
+        }
+      }
+    }
+    return true;
   }
 
   // A pedestrian who walks a few metres along the sidewalk to a crosswalk and crosses it.
@@ -1454,6 +1603,8 @@ void ValidateGeneratorOptions(const GeneratorOptions& o) {
   RequireProbability("standing_pedestrian_probability", o.standing_pedestrian_probability);
   RequireProbability("crossing_between_parked_probability", o.crossing_between_parked_probability);
   RequireProbability("crossing_at_crosswalk_probability", o.crossing_at_crosswalk_probability);
+  RequireProbability("alley_crossing_probability", o.alley_crossing_probability);
+  RequireProbability("alley_cyclist_share", o.alley_cyclist_share);
   RequireAtLeast("min_walking_speed_mps", o.min_walking_speed_mps, 0.1, "at least 0.1 m/s");
   RequireAtMost("max_walking_speed_mps", o.max_walking_speed_mps, 4.0, "at most 4 m/s");
   RequireRange("min_walking_speed_mps", o.min_walking_speed_mps, "max_walking_speed_mps",

@@ -155,6 +155,8 @@ class MapBuilder {
     map_->lanes.push_back(std::move(lane));
   }
 
+  void AddAlley(std::vector<Vec2> line) { map_->alley_paths.push_back(std::move(line)); }
+
   void AddParkingSpace(const OrientedBox& box, bool as_feature) {
     map_->parking_spaces.push_back(box);
     if (as_feature) {
@@ -180,13 +182,24 @@ class MapBuilder {
 };
 
 // A row of building blocks in frame f along a in [a_from, a_to], across b in [b0, b1].
+// The row's side nearer to b = 0 faces the road; each alley between two blocks is recorded as
+// a line along its middle from the row's back to that side (RoadMap::alley_paths).
 void AddBuildingRow(MapBuilder* mb, const Frame& f, double a_from, double a_to, double b0,
                     double b1) {
+  const double front = std::abs(b0) < std::abs(b1) ? b0 : b1;
+  const double back = front == b0 ? b1 : b0;
   double a = a_from;
+  bool previous_block = false;
   for (int i = 0; a < a_to; ++i) {
     const double len = kBlockLengths[i % 4];
     const double end = std::min(a + len, a_to);
-    if (end - a >= 4.0) mb->Add(MapFeatureType::kStaticObstacle, Rect(f, a, end, b0, b1));
+    const bool block = end - a >= 4.0;
+    if (block) mb->Add(MapFeatureType::kStaticObstacle, Rect(f, a, end, b0, b1));
+    if (block && previous_block) {
+      const double middle = a - 0.5 * kAlleyWidth;
+      mb->AddAlley({f.At(middle, back), f.At(middle, front)});
+    }
+    previous_block = block;
     a += len + kAlleyWidth;
   }
 }

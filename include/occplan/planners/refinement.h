@@ -125,6 +125,12 @@ struct RefinementOptions {
   double clearance_softmin_sharpness_per_m = 10.0;
   /// Number of discs covering the ego box along its heading, >= 1 (docs/refinement.md).
   int ego_discs = 3;
+  /// Where the warm start itself comes closer than a clearance row asks (the discs cover the
+  /// boxes, so a warm start the planner verified box by box may still break them), lower that
+  /// row's bound to the warm start's own value: the solve then starts feasible and may not come
+  /// closer there than the warm start did. Off: such a problem starts infeasible, and Ipopt
+  /// mostly ends at its iteration limit or declares it infeasible (docs/refinement.md).
+  bool relax_clearance_to_warm_start = true;
   /// How far [m] the rolled-out trajectory may come inside a hard clearance (r_ego + r +
   /// clearance_margin_m) before a converged solve is reported as kFailed: the NLP's midpoint
   /// discretisation and the RK4 rollout drift apart by millimetres over 40 steps. The lateral

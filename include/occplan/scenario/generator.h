@@ -72,6 +72,11 @@ struct GeneratorOptions {
   double crossing_between_parked_probability = 0.6;
   /// Probability that the scene has a pedestrian crossing at a crosswalk (needs crosswalks).
   double crossing_at_crosswalk_probability = 0.6;
+  /// Probability that the scene has a cyclist or pedestrian who comes out of an alley between
+  /// two buildings ahead of the ego and crosses the road (needs buildings with alleys).
+  double alley_crossing_probability = 0.4;
+  /// Probability that the alley crosser is a cyclist (3..6 m/s) rather than a pedestrian.
+  double alley_cyclist_share = 0.5;
   /// Walking speed [m/s], sampled uniformly per pedestrian.
   double min_walking_speed_mps = 0.9;
   double max_walking_speed_mps = 1.7;  ///< See min_walking_speed_mps.

@@ -37,6 +37,9 @@ struct RoadMap {
   std::vector<OrientedBox> parking_spaces;       ///< Where a parked car may stand (heading along the kerb / into the space).
   std::vector<std::vector<Vec2>> sidewalk_paths; ///< Walking lines along the sidewalks [m].
   std::vector<std::vector<Vec2>> crossing_paths; ///< Walking lines across each crosswalk [m].
+  /// The middle line of each alley between two building blocks, from the row's back to the
+  /// block fronts facing the road [m]; where the generator's alley crossers come from.
+  std::vector<std::vector<Vec2>> alley_paths;
   double half_extent_m = 0.0;                    ///< The map fits in [-half_extent, half_extent]^2.
 
   /// The lane with this name, or nullptr.
