@@ -403,8 +403,8 @@ TEST(GeneratorTest, AlleyCrossersComeOutOfAnAlleyCrossTheRoadAndKeepClear) {
     if (!in_alley) continue;  // The last agent is a sidewalk pedestrian.
     ++crossers;
     (last.type == AgentType::kCyclist ? cyclists : pedestrians) += 1;
-    // Inside the alley: no building contains the start, and the start is not on the map's
-    // sidewalks or lanes (farther from every lane than the buildings' setback allows).
+    // Behind the block fronts: farther from every lane centre than half a lane and the
+    // sidewalk.
     const Scene scene = CompileScenario(spec);
     int index = -1;
     for (int i = 0; i < static_cast<int>(scene.tracks().size()); ++i)

@@ -1063,10 +1063,9 @@ class Generator {
     const double ego_stop_reach =
         spec_.ego.speed_mps * spec_.ego.speed_mps / (2 * kMaxPlannedDecelMps2) + spec_.ego.length_m;
     for (const std::vector<Vec2>& alley : map_->alley_paths) {
-      if (alley.size() != 2) continue;
       Mouth m;
-      m.back = alley[0];
-      m.mouth = alley[1];
+      m.back = alley.front();
+      m.mouth = alley.back();
       const Vec2 d = m.mouth - m.back;
       m.depth = d.Norm();
       if (m.depth < 2.0) continue;
@@ -1089,24 +1088,25 @@ class Generator {
         cyclist ? rng_.Uniform(3.0, 6.0)
                 : rng_.Uniform(options_.min_walking_speed_mps, options_.max_walking_speed_mps);
     const double half = 0.5 * agent.length_m;
+    const double to_walk = spec_.layout.building_setback_m + 0.5 * spec_.layout.sidewalk_width_m;
     for (int attempt = 0; attempt < 8; ++attempt) {
       const Mouth& m = mouths[rng_.Index(mouths.size())];
       const Vec2 along = LeftNormal(m.to_road);
       // Out of the alley onto the sidewalk's walking line, then between the parked vehicles
       // (straight on, or a few metres along the sidewalk to an opening) and across.
-      const double to_walk = spec_.layout.building_setback_m + 0.5 * spec_.layout.sidewalk_width_m;
       const Vec2 on_walk = m.mouth + m.to_road * to_walk;
       std::vector<Vec2> far_side;
-      Vec2 kerb_start = on_walk;
+      double kerb_shift = 0.0;
       for (double shift : {0.0, 2.0, -2.0, 4.0, -4.0, 6.0, -6.0}) {
         const Vec2 from = on_walk + along * shift;
         std::vector<Vec2> rest = RoadCrossing(from, m.to_road, along, agent.width_m);
         if (rest.empty() || SegmentHitsParked(from, rest.front(), 0.5 * agent.width_m + 0.1))
           continue;
         far_side = std::move(rest);
-        kerb_start = from;
+        kerb_shift = shift;
         break;
       }
+      const Vec2 kerb_start = on_walk + along * kerb_shift;
       if (far_side.empty()) continue;
       MotionPlan plan;
       plan.speed_mps = speed;
@@ -1124,7 +1124,7 @@ class Generator {
       const double behind = std::clamp(speed * (arrive_s - plan.start_time_s) - entry_m, 0.5,
                                        std::max(0.5, m.depth - half));
       std::vector<Vec2> points = {m.mouth - m.to_road * behind, m.mouth, on_walk};
-      if (kerb_start.x != on_walk.x || kerb_start.y != on_walk.y) points.push_back(kerb_start);
+      if (kerb_shift != 0.0) points.push_back(kerb_start);
       points.insert(points.end(), far_side.begin(), far_side.end());
       plan.path = std::make_shared<const PathGeometry>(Simplify(points));
       // On a lane at least a second before the scene ends (a slow walker from deep in a long
