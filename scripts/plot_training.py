@@ -1,12 +1,14 @@
 #!/usr/bin/python3
 """Training curves of one or more `occplan train` runs as one picture.
 
-  scripts/plot_training.py LABEL=RUN_DIR_OR_CSV [LABEL=...] --out curves.png
+  scripts/plot_training.py LABEL=RUN_DIR_OR_CSV[+RUN_DIR_OR_CSV...] [LABEL=...] --out curves.png
 
 Reads each run's train_log.csv (docs/training.md) and draws, per run: the training loss terms
 (moving average over 100 steps) and the validation loss, and the validation positives per hidden
 agent (how many grid anchors above 0.5 there are per hidden agent; 1 is the ideal of one
-prediction per agent). Needs Debian's python3-matplotlib (scripts/install-deps.sh).
+prediction per agent). `A+B` draws run B (a fine-tune `--init-from` A's checkpoint, which counts its
+own steps from 0) after run A, its steps shifted by A's last step, with a vertical line where B
+starts. Needs Debian's python3-matplotlib (scripts/install-deps.sh).
 """
 
 import argparse
@@ -20,7 +22,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 
-def read(path):
+def read_one(path):
     if os.path.isdir(path):
         path = os.path.join(path, "train_log.csv")
     train, validation = [], []
@@ -30,6 +32,21 @@ def read(path):
     if not train:
         sys.exit(f"plot_training: {path} has no training rows")
     return train, validation
+
+
+def read(spec):
+    """Rows of one run or of runs continued one from another ('A+B'), steps made continuous."""
+    train, validation, starts, offset = [], [], [], 0
+    for path in spec.split("+"):
+        t, v = read_one(path)
+        for row in t + v:
+            row["step"] = str(int(row["step"]) + offset)
+        if offset:
+            starts.append(offset)
+        train += t
+        validation += v
+        offset = int(t[-1]["step"])
+    return train, validation, starts
 
 
 def moving_average(values, window):
@@ -44,7 +61,7 @@ def moving_average(values, window):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("runs", nargs="+", help="LABEL=PATH (a run directory or its CSV)")
+    parser.add_argument("runs", nargs="+", help="LABEL=PATH (a run directory or its CSV; A+B: B continued from A)")
     parser.add_argument("--out", required=True)
     parser.add_argument("--window", type=int, default=100)
     args = parser.parse_args()
@@ -58,8 +75,11 @@ def main():
     terms = ["total", "classification", "position", "heading", "trajectory", "mode"]
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.8))
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for k, (label, train, validation) in enumerate(runs):
+    for k, (label, train, validation, starts) in enumerate(runs):
         c = colours[k % len(colours)]
+        for start in starts:
+            for ax in axes:
+                ax.axvline(start, color=c, linewidth=0.8, linestyle=":")
         steps = [int(r["step"]) for r in train]
         axes[0].plot(steps, moving_average([float(r["total"]) for r in train], args.window),
                      color=c, label=f"{label} train (avg {args.window})")
