@@ -25,7 +25,7 @@ namespace occplan::sim {
 namespace {
 
 /// Episodes that do not meet their scenario's expectations yet, as measured with the shipped
-/// checkpoint on 2026-12-23 (docs/simulation.md; the first since 2026-12-13).
+/// checkpoint on 2026-12-24 (docs/simulation.md; the first since 2026-12-13).
 const std::map<std::string, std::string> kKnownFailures = {
     {"cyclist_behind_parked_van_matchinformer", "collision with cyclist 10 at 3 s"},
 };
