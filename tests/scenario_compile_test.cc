@@ -564,6 +564,29 @@ TEST(Compile, AgentReachingPathEndStopsThere) {
   EXPECT_TRUE(d.states[90].valid);
 }
 
+// Without braking ahead of the end a driver stopped from full speed within one step: a
+// deceleration of 60 m/s² for a cyclist at 6 m/s, which no rider can and no planner expects.
+TEST(Compile, DriverBrakesTowardsItsPathEnd) {
+  ScenarioSpec spec = StraightScenario();
+  AgentSpec driver = Driver(8, "east_1", 100.0, 8.0);  // 40 m before the end at 8 m/s
+  spec.agents.push_back(driver);
+  const Scene scene = CompileScenario(spec);
+  const Track& d = TrackWithId(scene, 8);
+  const double comfort_decel = IdmParams{}.comfort_decel_mps2;
+  double largest_decel = 0.0;
+  for (int k = 1; k < static_cast<int>(d.states.size()); ++k) {
+    const double decel = (d.states[k - 1].vx - d.states[k].vx) / 0.1;
+    largest_decel = std::max(largest_decel, decel);
+    EXPECT_LE(d.states[k].x, 70.0 + 1e-9) << k;  // never past the end
+  }
+  // IDM's braking towards a standing leader it sees from afar stays near the comfortable
+  // deceleration; twice it is the bound asserted (the clamped stop was 80 m/s² here).
+  EXPECT_LE(largest_decel, 2.0 * comfort_decel);
+  EXPECT_GT(largest_decel, 0.0);
+  EXPECT_NEAR(d.states.back().x, 70.0, 0.5);  // it does arrive
+  EXPECT_LT(d.states.back().vx, 0.5);
+}
+
 TEST(Compile, DriverWaitsForStartTimeThenAccelerates) {
   ScenarioSpec spec = StraightScenario();
   AgentSpec driver = Driver(1, "east_1", 10.0, 8.0);

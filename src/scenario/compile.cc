@@ -388,6 +388,13 @@ void StepDriver(std::size_t self, std::vector<Actor>* actors, DriverContext* ctx
       idm.exponent == 4.0 ? (ratio * ratio) * (ratio * ratio) : std::pow(ratio, idm.exponent);
   const double accel = idm.max_accel_mps2 * (1.0 - free_term - interaction);
   double v_next = std::max(0.0, v + accel * kStep);
+  // The path's end: the speed after the step stays within the envelope of a stop there at the
+  // comfortable deceleration b, v'^2 <= 2 b (d - v' dt). Clamped there without braking, a
+  // cyclist at 6 m/s stopped within one 0.1 s step (docs/layouts.md, "Path end"). Not an IDM
+  // leader: IDM's interaction reaches any distance, and would slow every driver on a long lane.
+  const double b = idm.comfort_decel_mps2;
+  const double to_end = std::max(0.0, path.length - a.s);
+  v_next = std::min(v_next, -b * kStep + std::sqrt(b * kStep * b * kStep + 2.0 * b * to_end));
   double advance = v_next * kStep;
   if (advance >= max_advance - kEps) {
     advance = std::max(0.0, max_advance);
