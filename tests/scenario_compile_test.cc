@@ -579,8 +579,8 @@ TEST(Compile, DriverBrakesTowardsItsPathEnd) {
     largest_decel = std::max(largest_decel, decel);
     EXPECT_LE(d.states[k].x, 70.0 + 1e-9) << k;  // never past the end
   }
-  // IDM's braking towards a standing leader it sees from afar stays near the comfortable
-  // deceleration; twice it is the bound asserted (the clamped stop was 80 m/s² here).
+  // The stop envelope brakes at about the comfortable deceleration (one step's discretisation
+  // aside); twice it is the bound asserted (the clamped stop was 80 m/s² here).
   EXPECT_LE(largest_decel, 2.0 * comfort_decel);
   EXPECT_GT(largest_decel, 0.0);
   EXPECT_NEAR(d.states.back().x, 70.0, 0.5);  // it does arrive

@@ -744,7 +744,6 @@ Scene CompileScenario(const ScenarioSpec& spec) {
   return Scene(std::move(data));
 }
 
-
 bool TuneAllocatorForSceneGeneration() {
   // A compiled scene holds about 0.3-0.6 MB in small blocks (one state vector per track, one
   // point vector per map feature). With glibc's default trim threshold (128 KiB) freeing a scene
