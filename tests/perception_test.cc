@@ -313,6 +313,8 @@ TEST(ObserveTest, GridAnchorsAreOccludedPointsOfTheSensorAlignedGrid) {
   const Scene scene = RandomScene(3, 30);
   ObservationOptions options = Level(1.0);
   options.max_grid_anchors = 1000000;
+  // Every occluded point, buildings' interiors included (their exclusion is tested below).
+  options.anchors_inside_static_obstacles = true;
   const Observation obs = Observe(scene, options, 0);
   ASSERT_GT(obs.num_grid_anchors, 0);
   const Vec2 sensor = obs.current_sensor_position;
@@ -348,6 +350,54 @@ TEST(ObserveTest, GridAnchorsAreOccludedPointsOfTheSensorAlignedGrid) {
     }
   }
   EXPECT_EQ(obs.num_grid_anchors, expected);
+}
+
+TEST(ObserveTest, NoGridAnchorInsideAStaticObstacleWhenAsked) {
+  // A building ahead and an L-shaped one to the side; the open ground behind them stays anchored.
+  SceneData data = MakeSceneData({Static(1, 10, 0), Static(2, 30, 5)});
+  const std::vector<Vec2> block = {{20, -6}, {28, -6}, {28, 6}, {20, 6}};
+  const std::vector<Vec2> ell = {{-30, 10}, {-20, 10}, {-20, 14}, {-26, 14}, {-26, 24}, {-30, 24}};
+  data.map_features.push_back(Building(7, block));
+  data.map_features.push_back(Building(8, ell));
+  const Scene scene(std::move(data));
+  ObservationOptions with = Level(1.0);
+  with.max_grid_anchors = 1000000;
+  with.anchors_inside_static_obstacles = true;
+  ObservationOptions without = with;
+  without.anchors_inside_static_obstacles = false;
+  const Observation all = Observe(scene, with, 3);
+  const Observation open = Observe(scene, without, 3);
+  auto grid_of = [](const Observation& obs) {
+    return std::vector<Anchor>(obs.anchors.end() - obs.num_grid_anchors, obs.anchors.end());
+  };
+  // Uncapped, the open set is exactly the full set less the points inside either building.
+  std::vector<Vec2> expected;
+  int inside = 0;
+  for (const Anchor& a : grid_of(all)) {
+    if (PointInPolygon(a.position, block) || PointInPolygon(a.position, ell)) {
+      ++inside;
+    } else {
+      expected.push_back(a.position);
+    }
+  }
+  ASSERT_GT(inside, 20);  // the 8 m x 12 m block alone holds ~40 grid points
+  const std::vector<Anchor> open_grid = grid_of(open);
+  ASSERT_EQ(open_grid.size(), expected.size());
+  for (std::size_t k = 0; k < expected.size(); ++k) {
+    EXPECT_EQ(open_grid[k].position.x, expected[k].x) << k;
+    EXPECT_EQ(open_grid[k].position.y, expected[k].y) << k;
+  }
+  // Observed-agent anchors, visibility and labels' hidden agents are untouched.
+  EXPECT_EQ(open.anchors.size() - open.num_grid_anchors, all.anchors.size() - all.num_grid_anchors);
+  EXPECT_EQ(open.visible, all.visible);
+  ASSERT_EQ(open.hidden_agents.size(), all.hidden_agents.size());
+  // Capped below the open count, the cap is filled from open ground only.
+  without.max_grid_anchors = 100;
+  const Observation capped = Observe(scene, without, 3);
+  EXPECT_EQ(capped.num_grid_anchors, 100);
+  for (const Anchor& a : grid_of(capped)) {
+    EXPECT_FALSE(PointInPolygon(a.position, block) || PointInPolygon(a.position, ell));
+  }
 }
 
 TEST(ObserveTest, ObservedAgentAnchorsComeFirst) {
@@ -543,7 +593,8 @@ TEST(ObservationOptionsTest, YamlReadsRoundValues) {
   const ObservationOptions o = ParseObservationOptionsYaml(
       "occlusion_level: 0.5\nsensor_range_m: 40\nfocal_occluder_radius_m: 25\n"
       "history_steps: 5\nsensor_forward_offset_m: 1.5\nanchor_spacing_m: 2\n"
-      "max_grid_anchors: 300\nstatic_obstacles_occlude: false\n",
+      "max_grid_anchors: 300\nstatic_obstacles_occlude: false\n"
+      "anchors_inside_static_obstacles: false\n",
       "obs.yaml");
   EXPECT_EQ(o.occlusion_level, 0.5);
   EXPECT_EQ(o.sensor_range_m, 40.0);
@@ -553,6 +604,7 @@ TEST(ObservationOptionsTest, YamlReadsRoundValues) {
   EXPECT_EQ(o.anchor_spacing_m, 2.0);
   EXPECT_EQ(o.max_grid_anchors, 300);
   EXPECT_FALSE(o.static_obstacles_occlude);
+  EXPECT_FALSE(o.anchors_inside_static_obstacles);
   // Missing keys keep their defaults; an empty document is all defaults.
   const ObservationOptions partial = ParseObservationOptionsYaml("sensor_range_m: 30\n", "p.yaml");
   EXPECT_EQ(partial.sensor_range_m, 30.0);
@@ -570,6 +622,7 @@ TEST(ObservationOptionsTest, YamlRoundTripsEveryValueExactly) {
   o.anchor_spacing_m = std::sqrt(2.0);
   o.max_grid_anchors = 123;
   o.static_obstacles_occlude = false;
+  o.anchors_inside_static_obstacles = !ObservationOptions{}.anchors_inside_static_obstacles;
   const ObservationOptions back =
       ParseObservationOptionsYaml(ObservationOptionsToYaml(o), "round-trip");
   EXPECT_EQ(back.occlusion_level, o.occlusion_level);
@@ -580,6 +633,7 @@ TEST(ObservationOptionsTest, YamlRoundTripsEveryValueExactly) {
   EXPECT_EQ(back.anchor_spacing_m, o.anchor_spacing_m);
   EXPECT_EQ(back.max_grid_anchors, o.max_grid_anchors);
   EXPECT_EQ(back.static_obstacles_occlude, o.static_obstacles_occlude);
+  EXPECT_EQ(back.anchors_inside_static_obstacles, o.anchors_inside_static_obstacles);
 }
 
 void ExpectYamlError(const std::string& yaml, const std::vector<std::string>& parts) {

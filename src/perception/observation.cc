@@ -256,6 +256,33 @@ Observation Observe(const Scene& scene, const ObservationOptions& options, std::
     const int half_width = static_cast<int>(std::floor(range / spacing)) + 1;
     const double range_squared_low = range * range * (1.0 - 1e-9);
     const double range_squared_high = range * range * (1.0 + 1e-9);
+    // Static obstacles to keep anchors out of (whether or not they occlude): no agent stands
+    // inside a building, so an anchor there only thins the cap over open ground.
+    struct Interior {
+      const std::vector<Vec2>* polygon;
+      Vec2 lo, hi;  // bounding box [m]
+    };
+    std::vector<Interior> interiors;
+    if (!options.anchors_inside_static_obstacles) {
+      for (const MapFeature& feature : scene.map_features()) {
+        if (feature.type != MapFeatureType::kStaticObstacle) continue;
+        Interior interior{&feature.points, feature.points.front(), feature.points.front()};
+        for (const Vec2& q : feature.points) {
+          interior.lo = Vec2{std::min(interior.lo.x, q.x), std::min(interior.lo.y, q.y)};
+          interior.hi = Vec2{std::max(interior.hi.x, q.x), std::max(interior.hi.y, q.y)};
+        }
+        interiors.push_back(interior);
+      }
+    }
+    auto inside_obstacle = [&](const Vec2& p) {
+      for (const Interior& interior : interiors) {
+        if (p.x < interior.lo.x || p.x > interior.hi.x || p.y < interior.lo.y ||
+            p.y > interior.hi.y)
+          continue;
+        if (PointInPolygon(p, *interior.polygon)) return true;
+      }
+      return false;
+    };
     std::vector<Vec2> grid;
     for (int j = -half_width; j <= half_width; ++j) {
       for (int i = -half_width; i <= half_width; ++i) {
@@ -264,7 +291,7 @@ Observation Observe(const Scene& scene, const ObservationOptions& options, std::
         const double squared = (i * i + j * j) * spacing * spacing;
         if (squared > range_squared_high) continue;
         if (squared >= range_squared_low && Distance(p, sensor_now) > range) continue;
-        if (index.AnyTouching(p, -1)) grid.push_back(p);
+        if (index.AnyTouching(p, -1) && !inside_obstacle(p)) grid.push_back(p);
       }
     }
     const std::size_t cap = static_cast<std::size_t>(options.max_grid_anchors);

@@ -79,7 +79,7 @@ std::optional<OptionError> FindOptionError(const ObservationOptions& o) {
 const char* const kFieldNames[] = {
     "occlusion_level",  "sensor_range_m",           "focal_occluder_radius_m",
     "history_steps",    "sensor_forward_offset_m",  "anchor_spacing_m",
-    "max_grid_anchors", "static_obstacles_occlude",
+    "max_grid_anchors", "static_obstacles_occlude", "anchors_inside_static_obstacles",
 };
 
 std::string KnownFields() {
@@ -159,6 +159,9 @@ ObservationOptions ParseObservationOptionsYaml(const std::string& yaml_text,
       options.max_grid_anchors = ConvertScalar<int>(value, where, key, "an integer");
     } else if (key == "static_obstacles_occlude") {
       options.static_obstacles_occlude = ConvertScalar<bool>(value, where, key, "true or false");
+    } else if (key == "anchors_inside_static_obstacles") {
+      options.anchors_inside_static_obstacles =
+          ConvertScalar<bool>(value, where, key, "true or false");
     } else {
       throw std::invalid_argument(where + ": unknown key '" + key +
                                   "' (known keys: " + KnownFields() + ")");
@@ -183,7 +186,9 @@ std::string ObservationOptionsToYaml(const ObservationOptions& o) {
       << "sensor_forward_offset_m: " << ShortestText(o.sensor_forward_offset_m) << "\n"
       << "anchor_spacing_m: " << ShortestText(o.anchor_spacing_m) << "\n"
       << "max_grid_anchors: " << o.max_grid_anchors << "\n"
-      << "static_obstacles_occlude: " << (o.static_obstacles_occlude ? "true" : "false") << "\n";
+      << "static_obstacles_occlude: " << (o.static_obstacles_occlude ? "true" : "false") << "\n"
+      << "anchors_inside_static_obstacles: "
+      << (o.anchors_inside_static_obstacles ? "true" : "false") << "\n";
   return out.str();
 }
 

@@ -27,6 +27,10 @@ struct ObservationOptions {
   double anchor_spacing_m = 1.5;         ///< Grid spacing of occluded-area anchors [m].
   int max_grid_anchors = 500;            ///< Cap on grid anchors (deterministic subsample above it).
   bool static_obstacles_occlude = true;  ///< Buildings and walls cast shadows (SceneInformer: no).
+  /// Grid anchors may lie inside static obstacles (buildings, walls). false: none is placed
+  /// there, since no agent can stand inside one, and the cap covers the open ground more densely.
+  /// true by default: the shipped checkpoints were trained on anchors everywhere occluded.
+  bool anchors_inside_static_obstacles = true;
 };
 
 /// One shadow cast at one step: the region behind an occluder, as a convex-ish polygon
