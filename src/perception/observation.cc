@@ -258,29 +258,14 @@ Observation Observe(const Scene& scene, const ObservationOptions& options, std::
     const double range_squared_high = range * range * (1.0 + 1e-9);
     // Static obstacles to keep anchors out of (whether or not they occlude): no agent stands
     // inside a building, so an anchor there only thins the cap over open ground.
-    struct Interior {
-      const std::vector<Vec2>* polygon;
-      Vec2 lo, hi;  // bounding box [m]
-    };
-    std::vector<Interior> interiors;
+    std::vector<const std::vector<Vec2>*> interiors;
     if (!options.anchors_inside_static_obstacles) {
-      for (const MapFeature& feature : scene.map_features()) {
-        if (feature.type != MapFeatureType::kStaticObstacle) continue;
-        Interior interior{&feature.points, feature.points.front(), feature.points.front()};
-        for (const Vec2& q : feature.points) {
-          interior.lo = Vec2{std::min(interior.lo.x, q.x), std::min(interior.lo.y, q.y)};
-          interior.hi = Vec2{std::max(interior.hi.x, q.x), std::max(interior.hi.y, q.y)};
-        }
-        interiors.push_back(interior);
-      }
+      for (const MapFeature& feature : scene.map_features())
+        if (feature.type == MapFeatureType::kStaticObstacle) interiors.push_back(&feature.points);
     }
     auto inside_obstacle = [&](const Vec2& p) {
-      for (const Interior& interior : interiors) {
-        if (p.x < interior.lo.x || p.x > interior.hi.x || p.y < interior.lo.y ||
-            p.y > interior.hi.y)
-          continue;
-        if (PointInPolygon(p, *interior.polygon)) return true;
-      }
+      for (const std::vector<Vec2>* polygon : interiors)
+        if (PointInPolygon(p, *polygon)) return true;
       return false;
     };
     std::vector<Vec2> grid;
