@@ -587,6 +587,30 @@ TEST(Compile, DriverBrakesTowardsItsPathEnd) {
   EXPECT_LT(d.states.back().vx, 0.5);
 }
 
+// A driver that starts closer to its end than its braking distance (10 m at 10 m/s, where the
+// comfortable deceleration needs 25 m) used to drop onto that envelope in its first step, from
+// 10 to 6.1 m/s (39 m/s²). It brakes at the deceleration that stops it at the end, v²/2d = 5
+// m/s², evenly, instead.
+TEST(Compile, DriverInsideItsBrakingDistanceBrakesEvenlyToTheEnd) {
+  ScenarioSpec spec = StraightScenario();
+  spec.agents.push_back(Driver(8, "east_1", 130.0, 10.0));  // 10 m before the end at 10 m/s
+  const Scene scene = CompileScenario(spec);
+  const Track& d = TrackWithId(scene, 8);
+  const double needed_decel = 10.0 * 10.0 / (2.0 * 10.0);
+  int braking_steps = 0;
+  for (int k = 1; k < static_cast<int>(d.states.size()); ++k) {
+    const double decel = (d.states[k - 1].vx - d.states[k].vx) / 0.1;
+    EXPECT_LE(d.states[k].x, 70.0 + 1e-9) << k;  // never past the end
+    if (d.states[k - 1].vx > 1.0) {  // the discretisation's last steps aside
+      EXPECT_NEAR(decel, needed_decel, 0.25 * needed_decel) << k;
+      ++braking_steps;
+    }
+  }
+  EXPECT_GE(braking_steps, 15);  // about 2 s of braking, not one step
+  EXPECT_NEAR(d.states.back().x, 70.0, 0.1);
+  EXPECT_DOUBLE_EQ(d.states.back().vx, 0.0);
+}
+
 TEST(Compile, DriverWaitsForStartTimeThenAccelerates) {
   ScenarioSpec spec = StraightScenario();
   AgentSpec driver = Driver(1, "east_1", 10.0, 8.0);

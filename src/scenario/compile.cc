@@ -392,8 +392,13 @@ void StepDriver(std::size_t self, std::vector<Actor>* actors, DriverContext* ctx
   // comfortable deceleration b, v'^2 <= 2 b (d - v' dt). Clamped there without braking, a
   // cyclist at 6 m/s stopped within one 0.1 s step (docs/layouts.md, "Path end"). Not an IDM
   // leader: IDM's interaction reaches any distance, and would slow every driver on a long lane.
-  const double b = idm.comfort_decel_mps2;
+  // A driver already closer to the end than its braking distance v^2/2b brakes at the
+  // deceleration that stops it there, v^2/2d, instead of dropping onto b's envelope in one step.
+  // A driver braking along the envelope has v^2 = 2 b d up to rounding, hence the tolerance.
   const double to_end = std::max(0.0, path.length - a.s);
+  double b = idm.comfort_decel_mps2;
+  if (v * v > 2.0 * b * to_end * (1.0 + 1e-9))
+    b = to_end > 0.0 ? v * v / (2.0 * to_end) : 0.0;
   v_next = std::min(v_next, -b * kStep + std::sqrt(b * kStep * b * kStep + 2.0 * b * to_end));
   double advance = v_next * kStep;
   if (advance >= max_advance - kEps) {
