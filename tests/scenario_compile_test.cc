@@ -601,7 +601,7 @@ TEST(Compile, DriverInsideItsBrakingDistanceBrakesEvenlyToTheEnd) {
   for (int k = 1; k < static_cast<int>(d.states.size()); ++k) {
     const double decel = (d.states[k - 1].vx - d.states[k].vx) / 0.1;
     EXPECT_LE(d.states[k].x, 70.0 + 1e-9) << k;  // never past the end
-    if (d.states[k - 1].vx > 1.0) {  // the discretisation's last steps aside
+    if (d.states[k - 1].vx > 1.0) {              // the discretisation's last steps aside
       EXPECT_NEAR(decel, needed_decel, 0.25 * needed_decel) << k;
       ++braking_steps;
     }

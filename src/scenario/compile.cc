@@ -397,8 +397,7 @@ void StepDriver(std::size_t self, std::vector<Actor>* actors, DriverContext* ctx
   // A driver braking along the envelope has v^2 = 2 b d up to rounding, hence the tolerance.
   const double to_end = std::max(0.0, path.length - a.s);
   double b = idm.comfort_decel_mps2;
-  if (v * v > 2.0 * b * to_end * (1.0 + 1e-9))
-    b = to_end > 0.0 ? v * v / (2.0 * to_end) : 0.0;
+  if (v * v > 2.0 * b * to_end * (1.0 + 1e-9)) b = to_end > 0.0 ? v * v / (2.0 * to_end) : 0.0;
   v_next = std::min(v_next, -b * kStep + std::sqrt(b * kStep * b * kStep + 2.0 * b * to_end));
   double advance = v_next * kStep;
   if (advance >= max_advance - kEps) {
