@@ -11,6 +11,7 @@ hypotheses:
   drop_hidden_inside_observed: true
   observed_vehicle_max_curvature_per_m: 0.25
   emergence_probability: 0
+  emergence_gate_m: 0
   min_heading_displacement_m: 0.5
   class_without_class_head: vehicle
   vehicle_length_m: 4.5

@@ -496,6 +496,48 @@ TEST(EmergenceModeTest, HiddenAgentsThatCanReachThePathAheadCrossIt) {
   EXPECT_THROW(ValidateHypothesisOptions(options.hypotheses), std::invalid_argument);
 }
 
+TEST(EmergenceModeTest, TheGateKeepsItToHypothesesWhoseModesEnterTheEgosLane) {
+  const Scene scene(VanBesideTheRoute());  // route y = 0 from the ego at the origin to x = 60
+  HypothesisSet set;
+  set.scenario_id = scene.scenario_id();
+  Hypothesis stays = StandingHidden(AgentType::kPedestrian, {20, 5}, 0.0);  // 5 m off: stays
+  Hypothesis steps = StandingHidden(AgentType::kPedestrian, {30, 5}, 0.0);
+  HypothesisMode walk_out;  // one of its modes walks to 1.5 m from the route
+  for (int k = 1; k <= kHypothesisSteps; ++k) {
+    walk_out.positions.push_back({30.0, 5.0 - 3.5 * k / kHypothesisSteps});
+    walk_out.headings.push_back(-M_PI_2);
+  }
+  steps.modes[0].probability = 0.9;
+  walk_out.probability = 0.1;
+  steps.modes.push_back(walk_out);
+  Hypothesis behind = StandingHidden(AgentType::kPedestrian, {-10, 5}, 0.0);
+  behind.modes[0].positions.assign(kHypothesisSteps, Vec2{-10, 0});  // on the route, behind
+  set.hypotheses = {stays, steps, behind};
+
+  HypothesisPredictorOptions options;
+  EXPECT_DOUBLE_EQ(options.hypotheses.emergence_gate_m, 0.0);  // ungated by default
+  options.hypotheses.emergence_probability = 0.6;
+  options.hypotheses.emergence_gate_m = 2.0;
+  AddEmergenceModes(scene, options, &set);
+  ValidateHypothesisSet(set);
+  EXPECT_EQ(set.hypotheses[0].modes.size(), 1u);  // its only mode keeps 5 m off the route
+  ASSERT_EQ(set.hypotheses[1].modes.size(), 3u);  // a mode of its own comes within 1.5 m
+  EXPECT_DOUBLE_EQ(set.hypotheses[1].modes[0].probability, 0.6);
+  EXPECT_NEAR(set.hypotheses[1].modes[2].probability, 0.04, 1e-12);
+  EXPECT_EQ(set.hypotheses[2].modes.size(), 1u);  // behind the ego's front: no entry ahead
+
+  // A gate narrower than the walk's 1.5 m leaves every hypothesis as it was.
+  set.hypotheses = {stays, steps, behind};
+  options.hypotheses.emergence_gate_m = 1.0;
+  AddEmergenceModes(scene, options, &set);
+  EXPECT_EQ(set.hypotheses[0].modes.size(), 1u);
+  EXPECT_EQ(set.hypotheses[1].modes.size(), 2u);
+  EXPECT_EQ(set.hypotheses[2].modes.size(), 1u);
+
+  options.hypotheses.emergence_gate_m = -1.0;
+  EXPECT_THROW(ValidateHypothesisOptions(options.hypotheses), std::invalid_argument);
+}
+
 // ---------------------------------------------------------------- from a Prediction
 
 PredictedMode Line(double probability, const Vec2& from, const Vec2& step) {

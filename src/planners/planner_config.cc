@@ -349,6 +349,7 @@ void Describe(HypothesisOptions* o, Section* s) {
   s->Flag("drop_hidden_inside_observed", &o->drop_hidden_inside_observed);
   s->Real("observed_vehicle_max_curvature_per_m", &o->observed_vehicle_max_curvature_per_m);
   s->Real("emergence_probability", &o->emergence_probability);
+  s->Real("emergence_gate_m", &o->emergence_gate_m);
   s->Real("min_heading_displacement_m", &o->min_heading_displacement_m);
   AgentType* type = &o->class_without_class_head;
   s->Scalar(

@@ -136,6 +136,8 @@ void ValidateHypothesisOptions(const HypothesisOptions& o) {
                 "must be > 0 and finite");
   RequireOption(o.emergence_probability >= 0.0 && o.emergence_probability < 1.0,
                 "emergence_probability", o.emergence_probability, "must be in [0, 1)");
+  RequireOption(o.emergence_gate_m >= 0.0 && std::isfinite(o.emergence_gate_m), "emergence_gate_m",
+                o.emergence_gate_m, "must be finite and >= 0");
   RequireOption(o.min_heading_displacement_m >= 0.0, "min_heading_displacement_m",
                 o.min_heading_displacement_m, "must be >= 0");
   const std::pair<const char*, double> sizes[] = {

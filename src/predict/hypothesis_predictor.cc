@@ -417,8 +417,22 @@ void AddEmergenceModes(const Scene& scene, const HypothesisPredictorOptions& opt
   // crossing it rather than moving along it.
   const double kMinCrossingAngle = M_PI / 6.0;
 
+  const double gate_m = options.hypotheses.emergence_gate_m;
+  // True when one of the model's modes of `h` enters the ego's lane ahead of its front bumper.
+  const auto model_mode_enters_path = [&](const Hypothesis& h) {
+    for (const HypothesisMode& mode : h.modes) {
+      for (const Vec2& position : mode.positions) {
+        double s = 0.0, lateral = 0.0;
+        path.Project(position, &s, &lateral);
+        if (s >= ahead_s && std::abs(lateral) <= gate_m) return true;
+      }
+    }
+    return false;
+  };
+
   for (Hypothesis& h : set->hypotheses) {
     if (!h.hidden || h.track_index >= 0) continue;
+    if (gate_m > 0.0 && !model_mode_enters_path(h)) continue;
     double speed = speeds.pedestrian_speed_mps;
     Vec2 target;
     double distance = 0.0;

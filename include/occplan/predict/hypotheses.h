@@ -117,6 +117,12 @@ struct HypothesisOptions {
   /// threshold every emergence is forbidden) the closed-loop suite got no safer and made less
   /// progress (docs/simulation.md), so it is off by default.
   double emergence_probability = 0.0;
+  /// Which hidden hypotheses get the emergence mode [m], >= 0. 0: every one that can reach the
+  /// ego's path. > 0: only those with a mode of the model's own that comes within this distance
+  /// of the ego's reference path ahead of its front bumper within the horizon, so that the
+  /// planner guards against the fastest entry only where the model says an entry is possible
+  /// (docs/hypotheses.md, "Emergence modes").
+  double emergence_gate_m = 0.0;
   /// A mode's heading turns only once it has moved this far [m] from where the heading last
   /// turned, >= 0 (HeadingsFromDisplacements). 0.5 m: a learned standstill jitters by a few
   /// centimetres per step in random directions, and a vehicle box turned by that jitter reaches
