@@ -411,6 +411,62 @@ TEST(PlannerTest, AFallbackBrakesHardOnlyWhenTheComfortableStopIsNotClear) {
   EXPECT_THROW(ValidatePlannerOptions(bad), std::invalid_argument);
 }
 
+/// A certain car crossing the road along +y at x = 4 m at 6 m/s, on the lane centre at
+/// t = 1.5 s: every stop of the ego from 8 m/s (the emergency stop ends with the ego over
+/// x = 3.1 … 7.6 m from t = 1.33 s) is in its way, while the ego holding 8 m/s has its rear
+/// past x = 5 m before the car reaches its lane.
+Hypothesis CarCrossingWhereTheEgoWouldStop() {
+  Hypothesis h = CrossingCar(1.0);
+  h.position = {4, -9};
+  for (int k = 1; k <= kHypothesisSteps; ++k)
+    h.modes[0].positions[k - 1] = {4, 6.0 * (k * kHypothesisStepSeconds - 1.5)};
+  return h;
+}
+
+/// Options under which the sampler finds nothing, so that every cycle falls back.
+PlannerOptions FallbackOptions() {
+  PlannerOptions options = FastOptions();
+  options.sampler.max_iterations = 1;
+  return options;
+}
+
+TEST(PlannerTest, WhenNoStopIsClearHoldingTheSpeedIsDrivenIfItTouchesNothingOrLater) {
+  HypothesisSet set = EmptySet();
+  set.hypotheses.push_back(CarCrossingWhereTheEgoWouldStop());
+  PlannerOptions options = FallbackOptions();
+  EXPECT_FALSE(options.hold_speed_when_no_stop_is_clear);  // off by default
+
+  // Off: the emergency stop in the lane, into the crossing car's way.
+  const PlanResult brake = PlanTrajectory(RoadScene(), set, options);
+  ASSERT_EQ(brake.status, PlanStatus::kFallback);
+  EXPECT_THAT(brake.reason, HasSubstr("no stop is clear"));
+  EXPECT_THAT(brake.reason, HasSubstr("emergency braking in the lane"));
+  EXPECT_NEAR(brake.trajectory.controls.front().acceleration_mps2, -6.0, 1e-9);
+  EXPECT_TRUE(OverlapsHypothesis(brake.trajectory, set.hypotheses[0], 4.5, 1.9));
+  ExpectValidTrajectory(brake);
+
+  // On: holding 8 m/s in the lane clears the car's path before it arrives.
+  options.hold_speed_when_no_stop_is_clear = true;
+  const PlanResult hold = PlanTrajectory(RoadScene(), set, options);
+  ASSERT_EQ(hold.status, PlanStatus::kFallback);
+  EXPECT_THAT(hold.reason, HasSubstr("holding the speed in the lane (clear)"));
+  for (const EgoControl& control : hold.trajectory.controls)
+    EXPECT_NEAR(control.acceleration_mps2, 0.0, 1e-12);
+  EXPECT_NEAR(hold.trajectory.states.back().speed_mps, kSpeed, 1e-9);
+  EXPECT_NEAR(hold.trajectory.states.back().y_m, 0.0, 1e-6);  // in the lane
+  EXPECT_FALSE(OverlapsHypothesis(hold.trajectory, set.hypotheses[0], 4.5, 1.9));
+  ExpectValidTrajectory(hold);
+
+  // A wall across the lane at x = 6 … 8 m: holding the speed reaches it at 0.47 s, before the
+  // emergency stop does (0.61 s), so the stop stays.
+  const PlanResult wall =
+      PlanTrajectory(RoadScene({{{6, -2}, {8, -2}, {8, 2}, {6, 2}}}), EmptySet(), options);
+  ASSERT_EQ(wall.status, PlanStatus::kFallback);
+  EXPECT_THAT(wall.reason, HasSubstr("emergency braking in the lane"));
+  EXPECT_THAT(wall.reason, Not(HasSubstr("holding")));
+  EXPECT_NEAR(wall.trajectory.controls.front().acceleration_mps2, -6.0, 1e-9);
+}
+
 TEST(PlannerTest, ModesThatRunTogetherAddTheirProbabilities) {
   // An observed pedestrian (existence 1) with four modes of 0.25: together for 1 s, then fanning
   // out 1 m apart per second in four directions.

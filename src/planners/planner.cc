@@ -75,14 +75,19 @@ PlanResult FallbackPlan(const EgoState& start, const std::vector<Vec2>& route,
   return plan;
 }
 
-/// Empty when the trajectory keeps the limits and touches no forbidden object at any of its
-/// states; else what it breaks first.
-std::string VerifyTrajectory(const EgoTrajectory& trajectory,
-                             const collision::CollisionWorld& world, const VehicleLimits& limits,
-                             double ego_length_m, double ego_width_m,
-                             double forbid_weight_threshold) {
+/// What a trajectory breaks first: a limit (at step 0), or the first of its states that
+/// touches a forbidden object; an empty message and step -1 when nothing.
+struct TrajectoryProblem {
+  std::string message;
+  int step = -1;
+};
+
+TrajectoryProblem FirstTrajectoryProblem(const EgoTrajectory& trajectory,
+                                         const collision::CollisionWorld& world,
+                                         const VehicleLimits& limits, double ego_length_m,
+                                         double ego_width_m, double forbid_weight_threshold) {
   const std::vector<std::string> issues = CheckTrajectory(trajectory, limits);
-  if (!issues.empty()) return issues.front();
+  if (!issues.empty()) return {issues.front(), 0};
   for (std::size_t k = 0; k < trajectory.states.size(); ++k) {
     const EgoState& state = trajectory.states[k];
     const collision::CollisionQueryResult hit =
@@ -95,12 +100,22 @@ std::string VerifyTrajectory(const EgoTrajectory& trajectory,
       if (object.hypothesis_index >= 0)
         message << " (hypothesis " << object.hypothesis_index << " mode " << object.mode_index
                 << ")";
-      return message.str();
+      return {message.str(), static_cast<int>(k)};
     }
   }
-  return "";
+  return {};
 }
 
+/// Empty when the trajectory keeps the limits and touches no forbidden object at any of its
+/// states; else what it breaks first.
+std::string VerifyTrajectory(const EgoTrajectory& trajectory,
+                             const collision::CollisionWorld& world, const VehicleLimits& limits,
+                             double ego_length_m, double ego_width_m,
+                             double forbid_weight_threshold) {
+  return FirstTrajectoryProblem(trajectory, world, limits, ego_length_m, ego_width_m,
+                                forbid_weight_threshold)
+      .message;
+}
 
 double ProgressAlong(const std::vector<Vec2>& path, const EgoTrajectory& trajectory) {
   return RouteProgressOfStates(ArcLengthPath(path), trajectory.states);
@@ -443,20 +458,21 @@ EgoTrajectory BrakingTrajectory(const EgoState& start, const VehicleLimits& limi
   return RolloutTrajectory(start, controls, step_s, limits);
 }
 
-EgoTrajectory LaneKeepingBrakingTrajectory(const EgoState& start, const std::vector<Vec2>& route,
-                                           const VehicleLimits& limits, double deceleration_mps2,
-                                           int steps, double step_s) {
-  const EgoTrajectory straight =
-      BrakingTrajectory(start, limits, deceleration_mps2, steps, step_s);  // Checks the inputs.
-  const ArcLengthPath path(route);
-  if (path.empty()) return straight;
+namespace {
+
+/// `steps` controls of `step_s` [s] from `start`: acceleration `acceleration_mps2` (clipped to
+/// the limits) and the steering rate (within its bound) toward PurePursuitSteering along the
+/// non-empty `path`, rolled out with RolloutTrajectory.
+EgoTrajectory LaneKeepingRollout(const EgoState& start, const ArcLengthPath& path,
+                                 const VehicleLimits& limits, double acceleration_mps2,
+                                 int steps, double step_s) {
   std::vector<EgoControl> controls;
-  EgoState state = straight.states.front();
+  EgoState state = RolloutTrajectory(start, {}, step_s, limits).states.front();
   double arc = RouteArcAtStart(path, state.position());
   for (int k = 0; k < steps; ++k) {
     const double wanted = PurePursuitSteering(state, path, arc, limits);
     const EgoControl control{
-        std::max(-deceleration_mps2, limits.min_acceleration_mps2),
+        std::clamp(acceleration_mps2, limits.min_acceleration_mps2, limits.max_acceleration_mps2),
         std::clamp((wanted - state.steering_rad) / step_s, -limits.max_steering_rate_radps,
                    limits.max_steering_rate_radps)};
     const EgoTrajectory one = RolloutTrajectory(state, {control}, step_s, limits);
@@ -465,6 +481,18 @@ EgoTrajectory LaneKeepingBrakingTrajectory(const EgoState& start, const std::vec
     state = one.states.back();
   }
   return RolloutTrajectory(start, controls, step_s, limits);
+}
+
+}  // namespace
+
+EgoTrajectory LaneKeepingBrakingTrajectory(const EgoState& start, const std::vector<Vec2>& route,
+                                           const VehicleLimits& limits, double deceleration_mps2,
+                                           int steps, double step_s) {
+  const EgoTrajectory straight =
+      BrakingTrajectory(start, limits, deceleration_mps2, steps, step_s);  // Checks the inputs.
+  const ArcLengthPath path(route);
+  if (path.empty()) return straight;
+  return LaneKeepingRollout(start, path, limits, -deceleration_mps2, steps, step_s);
 }
 
 const char* PlanStatusName(PlanStatus status) {
@@ -551,16 +579,17 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
     const Stop& last_resort = stops[2];  // the emergency stop in the lane
     PlanResult fallback;
     PlanResult last_resort_plan;
-    std::string last_resort_problem;
+    TrajectoryProblem last_resort_problem;
     bool clear = false;
     for (const Stop& stop : stops) {
       fallback = FallbackPlan(start, reference_path, options, reason + stop.note,
                               stop.deceleration_mps2, stop.keep_lane);
-      const std::string problem =
-          world.size() == 0 ? std::string()
-                            : VerifyTrajectory(fallback.trajectory, world, limits, ego_now.length,
-                                               ego_now.width, options.forbid_weight_threshold);
-      if (problem.empty()) {
+      const TrajectoryProblem problem =
+          world.size() == 0
+              ? TrajectoryProblem{}
+              : FirstTrajectoryProblem(fallback.trajectory, world, limits, ego_now.length,
+                                       ego_now.width, options.forbid_weight_threshold);
+      if (problem.message.empty()) {
         clear = true;
         break;
       }
@@ -572,7 +601,24 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
     if (!clear) {
       fallback = std::move(last_resort_plan);
       fallback.reason = reason + "; no stop is clear (the emergency stop in the lane: " +
-                        last_resort_problem + "): emergency braking in the lane";
+                        last_resort_problem.message + "): emergency braking in the lane";
+      const ArcLengthPath lane(reference_path);
+      if (options.hold_speed_when_no_stop_is_clear && !lane.empty() && start.speed_mps > 0.0) {
+        const SamplerOptions& sampler = options.sampler;
+        const int steps = static_cast<int>(std::lround(sampler.horizon_s / sampler.step_s));
+        EgoTrajectory hold = LaneKeepingRollout(start, lane, limits, 0.0, steps, sampler.step_s);
+        const TrajectoryProblem hold_problem =
+            FirstTrajectoryProblem(hold, world, limits, ego_now.length, ego_now.width,
+                                   options.forbid_weight_threshold);
+        if (hold_problem.message.empty() || hold_problem.step > last_resort_problem.step) {
+          fallback.trajectory = std::move(hold);
+          fallback.reason = reason + "; no stop is clear (the emergency stop in the lane: " +
+                            last_resort_problem.message + "): holding the speed in the lane (" +
+                            (hold_problem.message.empty() ? std::string("clear")
+                                                          : hold_problem.message) +
+                            ")";
+        }
+      }
     }
     fallback.load = result.load;
     fallback.sampler_status = result.sampler_status;

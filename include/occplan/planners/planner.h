@@ -110,6 +110,12 @@ struct PlannerOptions {
   /// this instead (clipped to the limits: 6 m/s² is VehicleLimits' hard braking). The planner
   /// has no better answer then, and every metre of stopping distance saved counts.
   double emergency_deceleration_mps2 = 6.0;
+  /// When none of the stops is clear (each touches a forbidden object), also roll out holding
+  /// the current speed in the lane (acceleration 0, steering as the lane-keeping stop) and
+  /// drive that instead of the emergency stop when it touches a forbidden object later than
+  /// the stop does, or never. Braking for an agent that comes from the side can stop the ego
+  /// where that agent arrives (docs/planner.md, "Fallback").
+  bool hold_speed_when_no_stop_is_clear = false;
   /// Reference speed [m/s] while a parking space (a parking_space map feature) lies within
   /// parking_area_radius_m of the ego's centre, >= 0 and finite; 0 turns the rule off. The
   /// cycle aims for the lower of this and the goal's desired speed. 4.17 m/s = 15 km/h, the
