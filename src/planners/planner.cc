@@ -464,8 +464,8 @@ namespace {
 /// the limits) and the steering rate (within its bound) toward PurePursuitSteering along the
 /// non-empty `path`, rolled out with RolloutTrajectory.
 EgoTrajectory LaneKeepingRollout(const EgoState& start, const ArcLengthPath& path,
-                                 const VehicleLimits& limits, double acceleration_mps2,
-                                 int steps, double step_s) {
+                                 const VehicleLimits& limits, double acceleration_mps2, int steps,
+                                 double step_s) {
   std::vector<EgoControl> controls;
   EgoState state = RolloutTrajectory(start, {}, step_s, limits).states.front();
   double arc = RouteArcAtStart(path, state.position());
@@ -607,16 +607,15 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
         const SamplerOptions& sampler = options.sampler;
         const int steps = static_cast<int>(std::lround(sampler.horizon_s / sampler.step_s));
         EgoTrajectory hold = LaneKeepingRollout(start, lane, limits, 0.0, steps, sampler.step_s);
-        const TrajectoryProblem hold_problem =
-            FirstTrajectoryProblem(hold, world, limits, ego_now.length, ego_now.width,
-                                   options.forbid_weight_threshold);
+        const TrajectoryProblem hold_problem = FirstTrajectoryProblem(
+            hold, world, limits, ego_now.length, ego_now.width, options.forbid_weight_threshold);
         if (hold_problem.message.empty() || hold_problem.step > last_resort_problem.step) {
           fallback.trajectory = std::move(hold);
-          fallback.reason = reason + "; no stop is clear (the emergency stop in the lane: " +
-                            last_resort_problem.message + "): holding the speed in the lane (" +
-                            (hold_problem.message.empty() ? std::string("clear")
-                                                          : hold_problem.message) +
-                            ")";
+          fallback.reason =
+              reason +
+              "; no stop is clear (the emergency stop in the lane: " + last_resort_problem.message +
+              "): holding the speed in the lane (" +
+              (hold_problem.message.empty() ? std::string("clear") : hold_problem.message) + ")";
         }
       }
     }
