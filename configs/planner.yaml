@@ -51,7 +51,7 @@ planner:
   refinement_passes: 2
   fallback_deceleration_mps2: 4
   emergency_deceleration_mps2: 6
-  hold_speed_when_no_stop_is_clear: false
+  hold_speed_when_no_stop_is_clear: true
   parking_area_speed_mps: 4.17
   parking_area_radius_m: 15
   sampler:

@@ -434,9 +434,10 @@ TEST(PlannerTest, WhenNoStopIsClearHoldingTheSpeedIsDrivenIfItTouchesNothingOrLa
   HypothesisSet set = EmptySet();
   set.hypotheses.push_back(CarCrossingWhereTheEgoWouldStop());
   PlannerOptions options = FallbackOptions();
-  EXPECT_FALSE(options.hold_speed_when_no_stop_is_clear);  // off by default
+  EXPECT_TRUE(options.hold_speed_when_no_stop_is_clear);  // on by default
 
   // Off: the emergency stop in the lane, into the crossing car's way.
+  options.hold_speed_when_no_stop_is_clear = false;
   const PlanResult brake = PlanTrajectory(RoadScene(), set, options);
   ASSERT_EQ(brake.status, PlanStatus::kFallback);
   EXPECT_THAT(brake.reason, HasSubstr("no stop is clear"));

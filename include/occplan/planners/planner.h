@@ -113,9 +113,10 @@ struct PlannerOptions {
   /// When none of the stops is clear (each touches a forbidden object), also roll out holding
   /// the current speed in the lane (acceleration 0, steering as the lane-keeping stop) and
   /// drive that instead of the emergency stop when it touches a forbidden object later than
-  /// the stop does, or never. Braking for an agent that comes from the side can stop the ego
-  /// where that agent arrives (docs/planner.md, "Fallback").
-  bool hold_speed_when_no_stop_is_clear = false;
+  /// the stop does, or never. Braking can stop the ego where an agent behind it or beside it
+  /// arrives (docs/planner.md, "Fallback"). On the full comparison it took
+  /// MatchInformer from 7 collisions to 6 at the same progress (docs/planner-results.md).
+  bool hold_speed_when_no_stop_is_clear = true;
   /// Reference speed [m/s] while a parking space (a parking_space map feature) lies within
   /// parking_area_radius_m of the ego's centre, >= 0 and finite; 0 turns the rule off. The
   /// cycle aims for the lower of this and the goal's desired speed. 4.17 m/s = 15 km/h, the
