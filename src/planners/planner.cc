@@ -600,22 +600,21 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
     }
     if (!clear) {
       fallback = std::move(last_resort_plan);
-      fallback.reason = reason + "; no stop is clear (the emergency stop in the lane: " +
-                        last_resort_problem.message + "): emergency braking in the lane";
+      const std::string no_stop = reason + "; no stop is clear (the emergency stop in the lane: " +
+                                  last_resort_problem.message + "): ";
+      fallback.reason = no_stop + "emergency braking in the lane";
       const ArcLengthPath lane(reference_path);
       if (options.hold_speed_when_no_stop_is_clear && !lane.empty() && start.speed_mps > 0.0) {
-        const SamplerOptions& sampler = options.sampler;
-        const int steps = static_cast<int>(std::lround(sampler.horizon_s / sampler.step_s));
-        EgoTrajectory hold = LaneKeepingRollout(start, lane, limits, 0.0, steps, sampler.step_s);
+        // As long as the stop it replaces.
+        const int steps = static_cast<int>(fallback.trajectory.controls.size());
+        EgoTrajectory hold =
+            LaneKeepingRollout(start, lane, limits, 0.0, steps, options.sampler.step_s);
         const TrajectoryProblem hold_problem = FirstTrajectoryProblem(
             hold, world, limits, ego_now.length, ego_now.width, options.forbid_weight_threshold);
         if (hold_problem.message.empty() || hold_problem.step > last_resort_problem.step) {
           fallback.trajectory = std::move(hold);
-          fallback.reason =
-              reason +
-              "; no stop is clear (the emergency stop in the lane: " + last_resort_problem.message +
-              "): holding the speed in the lane (" +
-              (hold_problem.message.empty() ? std::string("clear") : hold_problem.message) + ")";
+          fallback.reason = no_stop + "holding the speed in the lane (" +
+                            (hold_problem.message.empty() ? "clear" : hold_problem.message) + ")";
         }
       }
     }
