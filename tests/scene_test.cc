@@ -11,6 +11,8 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <string>
+#include <vector>
 
 #include "occplan/scene/allocator.h"
 #include "occplan/scene/atomic_file.h"
@@ -285,6 +287,25 @@ TEST(AtomicFileTest, WritesReplacesAndFailsCleanly) {
     ++files;
   }
   EXPECT_EQ(files, 1);  // no temporary left behind
+}
+
+// CTest runs one process per test, so a suite that left its scratch files behind would fill the
+// temporary directory run after run. A child process of this binary runs the test above (which
+// writes into TempDir()) with TMPDIR pointed at an empty directory: when it passes, nothing of it
+// may be left there.
+TEST(TestScratchTest, APassingTestProcessLeavesNothingInTheTemporaryDirectory) {
+  namespace fs = std::filesystem;
+  const std::string tmp = testing::TempDir() + "/tmpdir";
+  fs::create_directories(tmp);
+  const std::string self = fs::read_symlink("/proc/self/exe").string();
+  const std::string command = "TMPDIR=" + testing::ShellQuote(tmp) + " " +
+                              testing::ShellQuote(self) +
+                              " --gtest_filter=AtomicFileTest.WritesReplacesAndFailsCleanly"
+                              " >/dev/null 2>&1";
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  std::vector<std::string> left;
+  for (const auto& entry : fs::directory_iterator(tmp)) left.push_back(entry.path().string());
+  EXPECT_THAT(left, ::testing::IsEmpty());
 }
 
 // AddressSanitizer (gcc defines __SANITIZE_ADDRESS__, clang has the feature) replaces glibc's

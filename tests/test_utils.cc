@@ -55,7 +55,7 @@ SceneData MakeSceneData(const std::vector<Track>& others, int num_steps) {
   return d;
 }
 
-static std::string ShellQuote(const std::string& s) {
+std::string ShellQuote(const std::string& s) {
   std::string q = "'";
   for (char c : s) {
     if (c == '\'')
@@ -74,12 +74,46 @@ std::vector<std::string> ScenarioFiles() {
   return files;
 }
 
+namespace {
+
+/// This process's scratch directories under the system's temporary directory: TempDir()'s parent
+/// and RunCli()'s captured output.
+fs::path ProcessTempRoot() {
+  return fs::temp_directory_path() / ("occplan-test-" + std::to_string(::getpid()));
+}
+fs::path ProcessCliDir() {
+  return fs::temp_directory_path() / ("occplan-cli-" + std::to_string(::getpid()));
+}
+
+/// Removes the process's scratch directories once its tests have run, so that repeated test runs
+/// do not fill the temporary directory (CTest starts one process per test). After a failure the
+/// tests' files are kept for inspection and their place printed.
+class ScratchCleanup : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(ProcessCliDir(), ec);
+    const fs::path root = ProcessTempRoot();
+    if (!fs::exists(root, ec)) return;
+    if (::testing::UnitTest::GetInstance()->Passed())
+      fs::remove_all(root, ec);
+    else
+      std::fprintf(stderr, "occplan tests: the failed run's files are kept in %s\n",
+                   root.string().c_str());
+  }
+};
+
+[[maybe_unused]] ::testing::Environment* const kScratchCleanup =
+    ::testing::AddGlobalTestEnvironment(new ScratchCleanup);
+
+}  // namespace
+
 std::string TempDir() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
   std::string name = info ? std::string(info->test_suite_name()) + "." + info->name() : "occplan";
   for (char& c : name)
     if (c == '/') c = '_';
-  fs::path dir = fs::temp_directory_path() / ("occplan-test-" + std::to_string(::getpid())) / name;
+  const fs::path dir = ProcessTempRoot() / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir.string();
@@ -99,7 +133,7 @@ void WriteFile(const std::string& path, const std::string& contents) {
 }
 
 CliResult RunCli(const std::vector<std::string>& args) {
-  const std::string dir = fs::temp_directory_path() / ("occplan-cli-" + std::to_string(::getpid()));
+  const std::string dir = ProcessCliDir().string();
   fs::create_directories(dir);
   const std::string out_path = dir + "/out.txt", err_path = dir + "/err.txt";
   std::string cmd = ShellQuote(OCCPLAN_CLI);

@@ -58,8 +58,12 @@ void ExpectOneLineErrorsAndNoOutput(
 /// Every scenarios/*.yaml file of the source tree, sorted by path.
 std::vector<std::string> ScenarioFiles();
 
-/// A fresh empty temporary directory for the current test.
+/// A fresh empty temporary directory for the current test, under this process's
+/// `occplan-test-PID` directory, which is removed when the process's tests pass.
 std::string TempDir();
+
+/// `s` quoted for /bin/sh (single quotes).
+std::string ShellQuote(const std::string& s);
 
 /// Reads a whole file; "" when it does not exist.
 std::string ReadFile(const std::string& path);
