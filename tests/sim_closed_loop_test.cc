@@ -227,7 +227,7 @@ TEST(ExpectationsTest, BrokenOnesAreNamedAndOthersPass) {
 }
 
 TEST(SimulateCommandTest, WritesTheEpisodePictureAndFrames) {
-  const std::string dir = ::testing::TempDir() + "/simulate";
+  const std::string dir = occplan::testing::TempDir() + "/simulate";
   std::filesystem::remove_all(dir);
   const std::string out = dir + "/episode.json", picture = dir + "/episode.png",
                     frames = dir + "/frames";
@@ -247,7 +247,7 @@ TEST(SimulateCommandTest, WritesTheEpisodePictureAndFrames) {
 }
 
 TEST(SimulateCommandTest, ReactiveAgentsAreRecordedAndDrawn) {
-  const std::string dir = ::testing::TempDir() + "/simulate-reactive";
+  const std::string dir = occplan::testing::TempDir() + "/simulate-reactive";
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   const std::string out = dir + "/episode.json", picture = dir + "/episode.png",
@@ -265,7 +265,7 @@ TEST(SimulateCommandTest, ReactiveAgentsAreRecordedAndDrawn) {
 }
 
 TEST(SimulateCommandTest, BadFlagsGiveOneLineErrorsAndNoOutput) {
-  const std::string out = ::testing::TempDir() + "/simulate-bad.json";
+  const std::string out = occplan::testing::TempDir() + "/simulate-bad.json";
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
       {{"--predictor", "crystal-ball"}, "crystal-ball"},
       {{"--predictor", "sceneinformer"}, "--model"},

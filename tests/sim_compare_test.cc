@@ -275,7 +275,7 @@ TEST(CompareShardTest, MergeRefusesPartsThatDoNotMakeOneComparison) {
 }
 
 TEST(CompareShardTest, CliShardsMergeIntoTheWholeRunsTables) {
-  const std::string dir = ::testing::TempDir() + "/compare-shards";
+  const std::string dir = occplan::testing::TempDir() + "/compare-shards";
   std::filesystem::remove_all(dir);
   auto run = [&](std::vector<std::string> extra, const std::string& seed = "5") {
     std::vector<std::string> args = {"compare", "--generated", "3", "--seed", seed,
@@ -312,7 +312,7 @@ TEST(CompareShardTest, CliShardsMergeIntoTheWholeRunsTables) {
 }
 
 TEST(CompareCommandTest, WritesTablesAndPlotsAndRefusesBadFlags) {
-  const std::string dir = ::testing::TempDir() + "/compare";
+  const std::string dir = occplan::testing::TempDir() + "/compare";
   std::filesystem::remove_all(dir);
   const testing::CliResult run =
       testing::RunCli({"compare", "--generated", "1", "--seed", "5", "--predictors", "none",
@@ -324,7 +324,7 @@ TEST(CompareCommandTest, WritesTablesAndPlotsAndRefusesBadFlags) {
     EXPECT_TRUE(std::filesystem::exists(dir + "/" + file)) << file;
   EXPECT_THAT(testing::ReadFile(dir + "/compare.md"), HasSubstr("occplan compare --generated 1"));
   // With reactive agents the command line says so, and compare.json records it.
-  const std::string reactive = ::testing::TempDir() + "/compare-reactive";
+  const std::string reactive = occplan::testing::TempDir() + "/compare-reactive";
   std::filesystem::remove_all(reactive);
   const testing::CliResult run_reactive =
       testing::RunCli({"compare", "--generated", "1", "--seed", "5", "--predictors", "none",
@@ -333,7 +333,7 @@ TEST(CompareCommandTest, WritesTablesAndPlotsAndRefusesBadFlags) {
   EXPECT_THAT(testing::ReadFile(reactive + "/compare.md"), HasSubstr("--agents reactive"));
   EXPECT_EQ(nlohmann::json::parse(testing::ReadFile(reactive + "/compare.json"))["agents"],
             "reactive");
-  const std::string bad = ::testing::TempDir() + "/compare-bad";
+  const std::string bad = occplan::testing::TempDir() + "/compare-bad";
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
       {{"--predictors", "none"}, "nothing to compare"},
       {{"--generated", "1", "--predictors", "none,crystal-ball"}, "crystal-ball"},
