@@ -228,7 +228,6 @@ TEST(ExpectationsTest, BrokenOnesAreNamedAndOthersPass) {
 
 TEST(SimulateCommandTest, WritesTheEpisodePictureAndFrames) {
   const std::string dir = occplan::testing::TempDir() + "/simulate";
-  std::filesystem::remove_all(dir);
   const std::string out = dir + "/episode.json", picture = dir + "/episode.png",
                     frames = dir + "/frames";
   std::filesystem::create_directories(dir);
@@ -248,7 +247,6 @@ TEST(SimulateCommandTest, WritesTheEpisodePictureAndFrames) {
 
 TEST(SimulateCommandTest, ReactiveAgentsAreRecordedAndDrawn) {
   const std::string dir = occplan::testing::TempDir() + "/simulate-reactive";
-  std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   const std::string out = dir + "/episode.json", picture = dir + "/episode.png",
                     frames = dir + "/frames";

@@ -276,7 +276,6 @@ TEST(CompareShardTest, MergeRefusesPartsThatDoNotMakeOneComparison) {
 
 TEST(CompareShardTest, CliShardsMergeIntoTheWholeRunsTables) {
   const std::string dir = occplan::testing::TempDir() + "/compare-shards";
-  std::filesystem::remove_all(dir);
   auto run = [&](std::vector<std::string> extra, const std::string& seed = "5") {
     std::vector<std::string> args = {"compare", "--generated", "3", "--seed", seed,
                                      "--predictors", "none", "--duration", "0.4"};
@@ -313,7 +312,6 @@ TEST(CompareShardTest, CliShardsMergeIntoTheWholeRunsTables) {
 
 TEST(CompareCommandTest, WritesTablesAndPlotsAndRefusesBadFlags) {
   const std::string dir = occplan::testing::TempDir() + "/compare";
-  std::filesystem::remove_all(dir);
   const testing::CliResult run =
       testing::RunCli({"compare", "--generated", "1", "--seed", "5", "--predictors", "none",
                        "--duration", "0.4", "--out", dir});
@@ -325,7 +323,6 @@ TEST(CompareCommandTest, WritesTablesAndPlotsAndRefusesBadFlags) {
   EXPECT_THAT(testing::ReadFile(dir + "/compare.md"), HasSubstr("occplan compare --generated 1"));
   // With reactive agents the command line says so, and compare.json records it.
   const std::string reactive = occplan::testing::TempDir() + "/compare-reactive";
-  std::filesystem::remove_all(reactive);
   const testing::CliResult run_reactive =
       testing::RunCli({"compare", "--generated", "1", "--seed", "5", "--predictors", "none",
                        "--duration", "0.4", "--agents", "reactive", "--out", reactive});
