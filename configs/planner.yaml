@@ -52,6 +52,7 @@ planner:
   fallback_deceleration_mps2: 4
   emergency_deceleration_mps2: 6
   hold_speed_when_no_stop_is_clear: true
+  swerve_when_no_stop_is_clear_m: 1.5
   parking_area_speed_mps: 4.17
   parking_area_radius_m: 15
   sampler:

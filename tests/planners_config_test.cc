@@ -109,6 +109,7 @@ TEST(PlannerConfigTest, BadFilesGiveOneLineErrorsNamingTheFileLineAndKey) {
       {"planner:\n  deadline_ms: [1, 2]\n", "planner.yaml:2: planner.deadline_ms: expected a single value"},
       {"planner:\n  deadline_ms: fast\n", "planner.yaml:2: planner.deadline_ms: expected a number, got 'fast'"},
       {"planner:\n  deadline_ms: -5\n", "planner.yaml:2: PlannerOptions.deadline_ms"},
+      {"planner:\n  swerve_when_no_stop_is_clear_m: -1\n", "planner.yaml:2: PlannerOptions.swerve_when_no_stop_is_clear_m"},
       {"planner:\n  sampler:\n    horizon: 4\n", "planner.yaml:3: planner.sampler: unknown key 'horizon'"},
       {"planner:\n  sampler:\n    step_s: 0\n", "planner.yaml:3: SamplerOptions.step_s"},
       {"planner:\n  sampler:\n    seed: -1\n", "planner.yaml:3: planner.sampler.seed: -1 is out of range"},

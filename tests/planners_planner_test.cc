@@ -435,6 +435,7 @@ TEST(PlannerTest, WhenNoStopIsClearHoldingTheSpeedIsDrivenIfItTouchesNothingOrLa
   set.hypotheses.push_back(CarCrossingWhereTheEgoWouldStop());
   PlannerOptions options = FallbackOptions();
   EXPECT_TRUE(options.hold_speed_when_no_stop_is_clear);  // on by default
+  options.swerve_when_no_stop_is_clear_m = 0.0;           // the hold alone (steering away: below)
 
   // Off: the emergency stop in the lane, into the crossing car's way.
   options.hold_speed_when_no_stop_is_clear = false;
@@ -520,6 +521,56 @@ TEST(PlannerTest, AnExceptionInsideTheCycleIsAFallbackWithItsMessage) {
   ExpectValidTrajectory(result);
 }
 
+/// A certain car coming across the road along +y (side = +1, from the right) or −y (side = −1,
+/// from the left) at x = 5 m at 6 m/s, which stops at t = 1 s with its front 0.9 m from the lane
+/// centre and stays there: with its collision cover it reaches into the ego's box on the lane
+/// (half width 0.95 m), where every stop of the ego from 8 m/s ends (x = 3.1 … 7.6 m from
+/// t = 1.33 s on, the comfortable one x = 5.75 … 10.25 m), and the rear of the ego holding 8 m/s
+/// (x = 5.5 m at t = 1 s) is not past it either.
+Hypothesis CarStoppingAtTheEdgeOfTheLane(double side) {
+  Hypothesis h = CrossingCar(1.0);
+  h.heading = side * M_PI / 2;
+  const double stopped_centre_y = -side * (0.9 + 0.5 * h.length_m);
+  h.position = {5, stopped_centre_y - side * 6.0};
+  for (int k = 1; k <= kHypothesisSteps; ++k) {
+    const double t = k * kHypothesisStepSeconds;
+    h.modes[0].positions[k - 1] = {5, stopped_centre_y - side * 6.0 * std::max(0.0, 1.0 - t)};
+    h.modes[0].headings[k - 1] = h.heading;
+  }
+  return h;
+}
+
+TEST(PlannerTest, WhenNoStopIsClearSteeringAwayIsDrivenIfItTouchesNothingOrLater) {
+  EXPECT_EQ(PlannerOptions{}.swerve_when_no_stop_is_clear_m, 1.5);  // on by default
+  for (const double side : {1.0, -1.0}) {
+    SCOPED_TRACE(side > 0.0 ? "car from the right" : "car from the left");
+    HypothesisSet set = EmptySet();
+    set.hypotheses.push_back(CarStoppingAtTheEdgeOfTheLane(side));
+    PlannerOptions options = FallbackOptions();
+
+    // Off: no candidate is clear of the car, the emergency stop in the lane is driven.
+    options.swerve_when_no_stop_is_clear_m = 0.0;
+    const PlanResult in_lane = PlanTrajectory(RoadScene(), set, options);
+    ASSERT_EQ(in_lane.status, PlanStatus::kFallback);
+    EXPECT_THAT(in_lane.reason, HasSubstr("no stop is clear"));
+    EXPECT_THAT(in_lane.reason, Not(HasSubstr("steering")));
+    EXPECT_TRUE(OverlapsHypothesis(in_lane.trajectory, set.hypotheses[0], 4.5, 1.9));
+
+    // On: emergency braking towards the other side of the lane, away from the car.
+    options.swerve_when_no_stop_is_clear_m = 1.5;
+    const PlanResult away = PlanTrajectory(RoadScene(), set, options);
+    ASSERT_EQ(away.status, PlanStatus::kFallback);
+    EXPECT_THAT(away.reason, HasSubstr(std::string("emergency braking steering 1.5 m to the ") +
+                                       (side > 0.0 ? "left" : "right") + " (clear)"));
+    EXPECT_NEAR(away.trajectory.controls.front().acceleration_mps2, -6.0, 1e-9);
+    EXPECT_NEAR(away.trajectory.states.back().speed_mps, 0.0, 1e-9);
+    EXPECT_GT(side * away.trajectory.states.back().y_m, 0.2);  // moved away from the car
+    EXPECT_LT(std::abs(away.trajectory.states.back().y_m), 1.5);
+    EXPECT_FALSE(OverlapsHypothesis(away.trajectory, set.hypotheses[0], 4.5, 1.9));
+    ExpectValidTrajectory(away);
+  }
+}
+
 TEST(PlannerTest, BadOptionsThrowNamingTheField) {
   PlannerOptions options;
   options.deadline_ms = 0.0;
@@ -537,6 +588,11 @@ TEST(PlannerTest, BadOptionsThrowNamingTheField) {
     options.parking_area_speed_mps = bad;
     EXPECT_THAT([&] { ValidatePlannerOptions(options); },
                 ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("parking_area_speed_mps")));
+    options = PlannerOptions{};
+    options.swerve_when_no_stop_is_clear_m = bad;
+    EXPECT_THAT([&] { ValidatePlannerOptions(options); },
+                ::testing::ThrowsMessage<std::invalid_argument>(
+                    HasSubstr("swerve_when_no_stop_is_clear_m")));
     options = PlannerOptions{};
     options.parking_area_radius_m = bad;
     EXPECT_THAT([&] { ValidatePlannerOptions(options); },

@@ -117,6 +117,26 @@ std::string VerifyTrajectory(const EgoTrajectory& trajectory,
       .message;
 }
 
+/// The path moved sideways by lateral_m (left +): each point along the normal of the mean of
+/// the unit directions of the segments that meet there. Empty when the path is.
+ArcLengthPath ShiftedPath(const ArcLengthPath& path, double lateral_m) {
+  const std::vector<Vec2>& points = path.points();
+  if (path.empty()) return {};
+  auto unit = [](const Vec2& v) { return v * (1.0 / std::hypot(v.x, v.y)); };
+  std::vector<Vec2> shifted;
+  shifted.reserve(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    // Consecutive points are distinct (ArcLengthPath drops duplicates).
+    Vec2 direction{0.0, 0.0};
+    if (i > 0) direction = direction + unit(points[i] - points[i - 1]);
+    if (i + 1 < points.size()) direction = direction + unit(points[i + 1] - points[i]);
+    const double norm = std::hypot(direction.x, direction.y);
+    if (norm < 1e-9) continue;  // a full turn back: no normal
+    shifted.push_back(points[i] + Vec2{-direction.y, direction.x} * (lateral_m / norm));
+  }
+  return ArcLengthPath(std::move(shifted));
+}
+
 double ProgressAlong(const std::vector<Vec2>& path, const EgoTrajectory& trajectory) {
   return RouteProgressOfStates(ArcLengthPath(path), trajectory.states);
 }
@@ -314,6 +334,11 @@ void ValidatePlannerOptions(const PlannerOptions& options) {
   if (!(options.parking_area_radius_m >= 0.0) || !std::isfinite(options.parking_area_radius_m))
     throw std::invalid_argument(FieldError("parking_area_radius_m", options.parking_area_radius_m,
                                            "must be >= 0 and finite"));
+  if (!(options.swerve_when_no_stop_is_clear_m >= 0.0) ||
+      !std::isfinite(options.swerve_when_no_stop_is_clear_m))
+    throw std::invalid_argument(FieldError("swerve_when_no_stop_is_clear_m",
+                                           options.swerve_when_no_stop_is_clear_m,
+                                           "must be >= 0 and finite (0: off)"));
   if (!(options.fallback_deceleration_mps2 > 0.0) ||
       !std::isfinite(options.fallback_deceleration_mps2))
     throw std::invalid_argument(FieldError("fallback_deceleration_mps2",
@@ -604,17 +629,45 @@ PlanResult PlanTrajectory(const Scene& scene, const HypothesisSet& set,
                                   last_resort_problem.message + "): ";
       fallback.reason = no_stop + "emergency braking in the lane";
       const ArcLengthPath lane(reference_path);
-      if (options.hold_speed_when_no_stop_is_clear && !lane.empty() && start.speed_mps > 0.0) {
-        // As long as the stop it replaces.
+      if (!lane.empty() && start.speed_mps > 0.0) {
+        // The candidates after the emergency stop, in order of preference, each as long as the
+        // stop it replaces: the first clear one is driven, else the one that touches a forbidden
+        // object latest if later than the stop.
+        struct Candidate {
+          EgoTrajectory trajectory;
+          std::string note;
+        };
         const int steps = static_cast<int>(fallback.trajectory.controls.size());
-        EgoTrajectory hold =
-            LaneKeepingRollout(start, lane, limits, 0.0, steps, options.sampler.step_s);
-        const TrajectoryProblem hold_problem = FirstTrajectoryProblem(
-            hold, world, limits, ego_now.length, ego_now.width, options.forbid_weight_threshold);
-        if (hold_problem.message.empty() || hold_problem.step > last_resort_problem.step) {
-          fallback.trajectory = std::move(hold);
-          fallback.reason = no_stop + "holding the speed in the lane (" +
-                            (hold_problem.message.empty() ? "clear" : hold_problem.message) + ")";
+        std::vector<Candidate> candidates;
+        if (options.hold_speed_when_no_stop_is_clear)
+          candidates.push_back(
+              {LaneKeepingRollout(start, lane, limits, 0.0, steps, options.sampler.step_s),
+               "holding the speed in the lane"});
+        if (options.swerve_when_no_stop_is_clear_m > 0.0) {
+          for (const double side : {1.0, -1.0}) {
+            const ArcLengthPath shifted =
+                ShiftedPath(lane, side * options.swerve_when_no_stop_is_clear_m);
+            if (shifted.empty()) continue;
+            std::ostringstream note;
+            note << "emergency braking steering " << options.swerve_when_no_stop_is_clear_m
+                 << " m to the " << (side > 0.0 ? "left" : "right");
+            candidates.push_back(
+                {LaneKeepingRollout(start, shifted, limits, -options.emergency_deceleration_mps2,
+                                    steps, options.sampler.step_s),
+                 note.str()});
+          }
+        }
+        int latest_step = last_resort_problem.step;
+        for (Candidate& candidate : candidates) {
+          const TrajectoryProblem problem =
+              FirstTrajectoryProblem(candidate.trajectory, world, limits, ego_now.length,
+                                     ego_now.width, options.forbid_weight_threshold);
+          if (!problem.message.empty() && problem.step <= latest_step) continue;
+          fallback.trajectory = std::move(candidate.trajectory);
+          fallback.reason = no_stop + candidate.note + " (" +
+                            (problem.message.empty() ? "clear" : problem.message) + ")";
+          if (problem.message.empty()) break;
+          latest_step = problem.step;
         }
       }
     }

@@ -335,6 +335,7 @@ void Describe(PlannerOptions* o, Section* s) {
   s->Real("fallback_deceleration_mps2", &o->fallback_deceleration_mps2);
   s->Real("emergency_deceleration_mps2", &o->emergency_deceleration_mps2);
   s->Flag("hold_speed_when_no_stop_is_clear", &o->hold_speed_when_no_stop_is_clear);
+  s->Real("swerve_when_no_stop_is_clear_m", &o->swerve_when_no_stop_is_clear_m);
   s->Real("parking_area_speed_mps", &o->parking_area_speed_mps);
   s->Real("parking_area_radius_m", &o->parking_area_radius_m);
   Describe(&o->sampler, &s->Child("sampler"));

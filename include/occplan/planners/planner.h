@@ -117,6 +117,16 @@ struct PlannerOptions {
   /// arrives (docs/planner.md, "Fallback"). On the full comparison it took
   /// MatchInformer from 7 collisions to 6 at the same progress (docs/planner-results.md).
   bool hold_speed_when_no_stop_is_clear = true;
+  /// Lateral shift [m] of the steering-away fallback candidates, >= 0 and finite; 0 turns them
+  /// off. When none of the stops is clear, after holding the speed the cycle also rolls out
+  /// emergency braking while following the reference path shifted this far to the left, then
+  /// to the right (pure-pursuit steering, within the limits; the road edges are in the world).
+  /// Among holding and the two, the first that touches no forbidden object is driven, else the
+  /// one that touches one latest if later than the emergency stop does: a car coming from the
+  /// side meets the lane's stop, and moving over by part of a lane can let it pass
+  /// (docs/planner.md, "Fallback"). On the full comparison 1.5 m took MatchInformer from 6
+  /// collisions to 4 at the same progress (docs/planner-results.md).
+  double swerve_when_no_stop_is_clear_m = 1.5;
   /// Reference speed [m/s] while a parking space (a parking_space map feature) lies within
   /// parking_area_radius_m of the ego's centre, >= 0 and finite; 0 turns the rule off. The
   /// cycle aims for the lower of this and the goal's desired speed. 4.17 m/s = 15 km/h, the
