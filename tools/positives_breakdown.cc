@@ -15,7 +15,9 @@
 //    agent.
 // It also bins every grid anchor by q and counts how often the training assignment
 // (train::HungarianMatch, or SceneInformer's label anchors) gives it a hidden agent, beside the
-// frequency a model at the minimum of its own weighted class loss would have at that q.
+// frequency a model at the minimum of its own weighted class loss would have at that q, and
+// counts the grid anchors in the generator's alleys (their q, how often the assignment gives
+// them a hidden agent, how often one is within 2 m): how likely the data makes an agent there.
 // It prints one table per model and writes every count to FILE.json (atomically). `--list K`
 // also prints, for the first model, the first K samples' counts with the `occplan predict`
 // arguments that draw them.
@@ -33,6 +35,8 @@
 
 #include "occplan/eval/metrics.h"
 #include "occplan/model/informer.h"
+#include "occplan/scenario/generator.h"
+#include "occplan/scenario/layout.h"
 #include "occplan/scene/atomic_file.h"
 #include "occplan/scene/geometry.h"
 #include "occplan/train/checkpoint.h"
@@ -94,7 +98,22 @@ struct Counts {
   std::int64_t bin_anchors[kNumBins] = {}, bin_assigned[kNumBins] = {};
   double bin_expected[kNumBins] = {};
   std::int64_t lane_bin_anchors[kNumBins] = {}, lane_bin_assigned[kNumBins] = {};
+  // Grid anchors in an alley (within kAlleyHalfWidthM of an alley's middle line, generated
+  // scenes only): how many, by q bin, Σ q, how many the assignment gives a hidden agent and how
+  // many have one within 2 m; and the hidden agents standing in an alley.
+  std::int64_t alley_anchors = 0, alley_assigned = 0, alley_near_hidden = 0, alley_hidden = 0;
+  std::int64_t alley_bin_anchors[kNumBins] = {};
+  double alley_probability_sum = 0.0;
 };
+
+/// Half the width of the generator's alleys [m] (docs/generator.md, "Out of an alley").
+constexpr double kAlleyHalfWidthM = 2.0;
+
+bool InAlley(const Vec2& p, const std::vector<std::vector<Vec2>>& alley_paths) {
+  for (const std::vector<Vec2>& path : alley_paths)
+    if (PointPolylineDistance(p, path) <= kAlleyHalfWidthM) return true;
+  return false;
+}
 
 /// A number of flag `flag`; throws std::invalid_argument naming the flag and the text.
 double ParseNumber(const std::string& flag, const std::string& text) {
@@ -145,7 +164,7 @@ int PlaceOf(const Vec2& p, const Scene& scene) {
 }
 
 void Score(const train::InferenceModel& model, const train::Example& example, const Scene& scene,
-           double threshold, Counts* c) {
+           const std::vector<std::vector<Vec2>>& alley_paths, double threshold, Counts* c) {
   torch::NoGradGuard no_grad;
   model::Informer network = model.network;
   const model::SceneBatch batch = model::CollateScenes({example.input});
@@ -202,7 +221,22 @@ void Score(const train::InferenceModel& model, const train::Example& example, co
       c->lane_bin_assigned[bin] += assigned_hidden;
     }
     c->probability_sum += occ[0][n];
+    if (!alley_paths.empty() && InAlley(to_scene.Point(anchor_points.back()), alley_paths)) {
+      ++c->alley_anchors;
+      ++c->alley_bin_anchors[bin];
+      c->alley_probability_sum += occ[0][n];
+      c->alley_assigned += assigned_hidden;
+      for (const model::TargetAgent& a : example.targets.agents)
+        if (a.hidden && std::hypot(a.position.x - anchor_points.back().x,
+                                   a.position.y - anchor_points.back().y) <= 2.0) {
+          ++c->alley_near_hidden;
+          break;
+        }
+    }
   }
+  if (!alley_paths.empty())
+    for (const model::TargetAgent& a : example.targets.agents)
+      if (a.hidden && InAlley(to_scene.Point(a.position), alley_paths)) ++c->alley_hidden;
   c->grid_anchors += static_cast<std::int64_t>(anchors.size());
   std::vector<eval::HiddenTruth> hidden;
   std::vector<int> kinds;
@@ -303,6 +337,13 @@ nlohmann::json ToJson(const Counts& c) {
   j["far_on_past"] = c.far_on_past;
   j["far_on_future"] = c.far_on_future;
   j["far_offset"] = {c.far_offset[0], c.far_offset[1], c.far_offset[2]};
+  nlohmann::json& alley = j["alley"];
+  alley["grid_anchors"] = c.alley_anchors;
+  alley["probability_sum"] = c.alley_probability_sum;
+  alley["assigned_hidden"] = c.alley_assigned;
+  alley["hidden_within_2m"] = c.alley_near_hidden;
+  alley["hidden_agents"] = c.alley_hidden;
+  for (int b = 0; b < kNumBins; ++b) alley["anchors_by_q"][BinName(b)] = c.alley_bin_anchors[b];
   return j;
 }
 
@@ -348,6 +389,15 @@ void Print(const std::string& name, double level, const Counts& c) {
   std::printf("\n");
   std::printf("  far: on an agent's last 1 s %.2f, on an agent's next 8 s %.2f\n",
               c.far_on_past / h, c.far_on_future / h);
+  const double alley = c.alley_anchors > 0 ? static_cast<double>(c.alley_anchors) : 1.0;
+  std::printf(
+      "  in alleys: %lld grid anchors, mean q %.3f, q > 0.5 %lld, assigned a hidden agent %.4f, a "
+      "hidden agent within 2 m %.4f; hidden agents in alleys %lld\n",
+      static_cast<long long>(c.alley_anchors), c.alley_probability_sum / alley,
+      static_cast<long long>(c.alley_bin_anchors[2] + c.alley_bin_anchors[3] +
+                             c.alley_bin_anchors[4]),
+      c.alley_assigned / alley, c.alley_near_hidden / alley,
+      static_cast<long long>(c.alley_hidden));
 }
 
 int Run(int argc, char** argv) {
@@ -401,9 +451,11 @@ int Run(int argc, char** argv) {
     for (int i = 0; i < samples; ++i) {
       const train::Example example = source.Get(i);
       const Scene scene = source.SceneFor(i);
+      const std::vector<std::vector<Vec2>> alley_paths =
+          BuildRoadMap(GenerateScenarioSpec(data.generator, example.scene_seed).layout).alley_paths;
       const Counts before = counts[0][li];
       for (std::size_t m = 0; m < models.size(); ++m)
-        Score(loaded[m], example, scene, threshold, &counts[m][li]);
+        Score(loaded[m], example, scene, alley_paths, threshold, &counts[m][li]);
       if (i < list) {
         const Counts& after = counts[0][li];
         std::int64_t far = 0, hidden = 0;
