@@ -227,8 +227,7 @@ void Score(const train::InferenceModel& model, const train::Example& example, co
       c->alley_probability_sum += occ[0][n];
       c->alley_assigned += assigned_hidden;
       for (const model::TargetAgent& a : example.targets.agents)
-        if (a.hidden && std::hypot(a.position.x - anchor_points.back().x,
-                                   a.position.y - anchor_points.back().y) <= 2.0) {
+        if (a.hidden && Distance(a.position, anchor_points.back()) <= 2.0) {
           ++c->alley_near_hidden;
           break;
         }
